@@ -1,0 +1,108 @@
+"""One analysis: a scenario at some speeds with one initial condition -> results per speed."""
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import coupling
+from .errors import InputError
+from .impact import impact
+from .static import static_pass
+
+
+@dataclass
+class CaseResult:
+    speed: float               # m/s
+    speed_label: str
+    initial_condition: str
+    dt: float
+    n_steps: int
+    member_ids: list
+    member_kinds: list
+    member_planes: list
+    joint_ids: list
+    joint_planes: list
+    member_divisor: np.ndarray  # area (truss) or section modulus (girder) per member
+    static: dict               # member_max/min, joint_max/min (all members / joints)
+    dynamic: dict              # same keys
+    impact: dict               # member_pos/neg/gov, joint_pos/neg/gov
+    tensile_steps: int         # steps with a tensile contact force (summed over wheels)
+    tensile_wheels: int        # wheels that ever went tensile
+    history: dict = field(default_factory=dict)
+
+
+def selection(model, scenario):
+    """Indices of the members and joints whose histories are kept."""
+    out = scenario.outputs
+    spec = model.spec
+
+    def pick(choice, ids, report, key):
+        if choice == "all":
+            return np.arange(len(ids))
+        wanted = report if choice == "report" else choice
+        missing = [w for w in wanted if w not in ids]
+        if missing:
+            raise InputError(scenario.file if choice != "report" else spec.file,
+                             f"outputs.{key}" if choice != "report" else f"report.{key}",
+                             f"no {key[:-1]} {missing[0]!r} in bridge {spec.name!r}")
+        return np.array([ids.index(w) for w in wanted], int)
+
+    rep_m = _with_far(spec.report_members, model.member_ids, spec.far_member_offset)
+    rep_j = _with_far(spec.report_joints, model.joint_ids, spec.far_joint_offset)
+    return pick(out.members, model.member_ids, rep_m, "members"), pick(out.joints, model.joint_ids, rep_j, "joints")
+
+
+def _with_far(ids, all_ids, offset):
+    """Designated ids of the near plane, plus their far-plane counterparts (as the report's tables list them)."""
+    out = list(ids)
+    for i in ids:
+        far = str(int(i) + int(offset)) if offset is not None and i.isdigit() else f"F{i}"
+        if far in all_ids and far not in out:
+            out.append(far)
+    return out
+
+
+def simulate(scenario, speeds=None, labels=None, ic=None, model=None, progress=None):
+    """Run one initial condition at several speeds; returns one CaseResult per speed."""
+    speeds = list(scenario.speeds if speeds is None else speeds)
+    labels = list(scenario.speed_labels if labels is None else labels)
+    ic = scenario.initial_conditions[0] if ic is None else ic
+    case = coupling.setup(scenario, speeds, model=model)
+    model = case.model
+    msel, jsel = selection(model, scenario)
+    st = static_pass(model, case.fleet, case.layout, case.travel)
+    static = {"member_max": st.member_max, "member_min": st.member_min, "joint_max": st.joint_max, "joint_min": st.joint_min}
+    out = scenario.outputs
+    if scenario.solver.coupling == "partitioned":
+        batches = [case]
+    else:
+        batches = [coupling.CaseSetup(model, case.fleet, case.layout, case.dt, case.n_steps[i:i + 1],
+                                      case.speeds[i:i + 1], case.entry_x, case.travel) for i in range(len(speeds))]
+    results = []
+    for b in batches:
+        rec = coupling.Recorder(model, b.speeds.size, int(b.n_steps.max()), msel, jsel, out.history,
+                                case.fleet, out.vehicle_history)
+        run = coupling.run_partitioned if scenario.solver.coupling == "partitioned" else coupling.run_monolithic
+        tensile = run(b, scenario, ic, rec, progress)
+        for s in range(b.speeds.size):
+            i = speeds.index(b.speeds[s]) if b is not case else s
+            dyn = {k: v[s] for k, v in rec.env.items()}
+            imp = {}
+            for what in ("member", "joint"):
+                p, n_, g = impact(dyn[f"{what}_max"], dyn[f"{what}_min"], static[f"{what}_max"], static[f"{what}_min"])
+                imp[f"{what}_pos"], imp[f"{what}_neg"], imp[f"{what}_gov"] = p, n_, g
+            hist = {}
+            if out.history:
+                ns = int(b.n_steps[s]) + 1
+                hist = {"t": rec.t[:ns].copy(), "joint_deflection": rec.joint[:ns, s].copy(),
+                        "member_force": rec.member[:ns, s].copy(),
+                        "joint_ids": [model.joint_ids[j] for j in jsel], "member_ids": [model.member_ids[m] for m in msel],
+                        "static_s": st.s, "static_joint": st.joint[:, jsel], "static_member": st.member[:, msel]}
+                if rec.vehicle_history:
+                    hist["vehicle_state"] = rec.body[:ns, s].copy()
+                    hist["contact_force"] = rec.contact[:ns, s].copy()
+                    hist["vehicle_ids"] = list(case.fleet.ids)
+            results.append(CaseResult(float(b.speeds[s]), labels[i], ic.name, case.dt, int(b.n_steps[s]),
+                                      model.member_ids, model.member_kinds, model.member_planes, model.joint_ids,
+                                      model.joint_planes, model.stress_divisor, static, dyn, imp,
+                                      int(tensile[s].sum()), int((tensile[s] > 0).sum()), hist))
+    return results

@@ -1,0 +1,303 @@
+"""Coupling: the one place that wires bridge and vehicles together (R-447 §2.6, eq. 6).
+
+* ``partitioned``: the bridge and the vehicles are separate components that exchange only wheel
+  kinematics (bridge -> vehicles) and contact forces (vehicles -> bridge), once per step. The ROS
+  nodes run exactly these components; here they run in process, batched over several speeds.
+* ``monolithic``: the coupled eq. (6) is assembled and solved at every step (one case at a time).
+"""
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import integrators
+from .bridge import BridgeModel
+from .contact import ContactMap
+from .errors import InputError, SimulationError
+from .vehicles import G_ACC, VehicleComponent, build_fleet, entered
+
+
+class BridgeComponent:
+    """Integrates the bridge for a batch of S cases.
+
+    Takes in: contact forces (S, n_w) for the step n -> n+1 (N, compressive positive).
+    Gives out: wheel kinematics (w, ẇ, ẅ) at step n, each (S, n_w), and the DOF state.
+    """
+
+    def __init__(self, model, layout, scheme, dt, speeds, unsprung_mass=None, initial_forces=None):
+        self.model, self.layout, self.dt = model, layout, dt
+        self.speeds = np.asarray(speeds, float)
+        self.S = self.speeds.size
+        self.contact = ContactMap(model.deck_x, model.plane_spacing, layout.lateral)
+        # The unsprung masses never leave the rail (§2.2), so their inertia Mu·ẅ (eq. 5) is the
+        # bridge's: it is added to the bridge mass at the deck joints under the wheels (eq. 8),
+        # implicitly, and the vehicles send the contact force less that term.
+        mu = None if unsprung_mass is None else np.asarray(unsprung_mass, float)
+        self.unsprung = mu if mu is not None and np.any(mu > 0) else None
+        rows = model.Jdeck if self.unsprung is not None else None
+        self.integ = integrators.make(scheme, model.M, model.C, model.K, dt, moving_mass_rows=rows)
+        self.step_index = 0
+        zero = np.zeros((self.S, model.n))
+        f0 = zero if initial_forces is None else self.loads(initial_forces, 0)
+        d0 = zero if initial_forces is None else model.static(f0)
+        self.state = self.integ.start(d0, zero, f0, self.moving_mass(0))
+
+    def moving_mass(self, n):
+        """Unsprung mass lumped onto the deck joints at step n: Md = Σ Mu_i w_i w_iᵀ, (S, 2nd, 2nd)."""
+        if self.unsprung is None:
+            return None
+        idx, w = self.contact.weights(self.positions(n))
+        Wd = np.zeros((self.S, w.shape[1], 2 * self.model.n_deck))
+        s_i, w_i = np.meshgrid(np.arange(self.S), np.arange(w.shape[1]), indexing="ij")
+        for c in range(4):
+            np.add.at(Wd, (s_i, w_i, idx[..., c]), w[..., c])
+        return np.einsum("swi,w,swj->sij", Wd, self.unsprung, Wd)
+
+    def positions(self, n):
+        return self.layout.positions(n * self.dt, self.speeds)
+
+    def loads(self, forces, n):
+        """DOF load vector (S, n_dof) of wheel forces at the positions of step n (eqs. 11–12)."""
+        idx, w = self.contact.weights(self.positions(n))
+        return -(self.contact.to_deck(forces, idx, w) @ self.model.Jdeck)
+
+    def kinematics(self):
+        """Eqs. (7)–(8): displacement, velocity and acceleration under every wheel at step n."""
+        idx, w = self.contact.weights(self.positions(self.step_index))
+        d, v, a = self.integ.kinematics(self.state)
+        deck = np.stack([d, v, a]) @ self.model.Jdeck.T          # (3, S, 2 n_deck)
+        return tuple(self.contact.at_wheels(deck[i], idx, w) for i in range(3))
+
+    def step(self, forces):
+        """Advance n -> n+1. Newmark takes the forces at n+1, central difference those at n."""
+        n_load = self.step_index if self.integ.explicit else self.step_index + 1
+        self.integ.step(self.state, self.loads(forces, n_load), self.moving_mass(n_load))
+        self.step_index += 1
+
+    @property
+    def displacement(self):
+        return self.state[0]
+
+
+# ---------------------------------------------------------------- run set-up
+@dataclass
+class CaseSetup:
+    model: BridgeModel
+    fleet: object
+    layout: object
+    dt: float
+    n_steps: np.ndarray        # per speed
+    speeds: np.ndarray
+    entry_x: tuple
+    travel: float              # distance the train travels until its last wheel leaves the span, m
+    notes: list = field(default_factory=list)
+
+
+def travel_distance(layout, deck_x):
+    """Distance until every wheel has left the span (and the first has entered)."""
+    exit_x = np.where(layout.direction > 0, deck_x[-1], deck_x[0])
+    return float(np.max(layout.direction * (exit_x - layout.x_start)))
+
+
+def vehicle_omega_max(fleet):
+    out = 0.0
+    for M, K, act in zip(fleet.M, fleet.K, fleet.active):
+        if act.any():
+            w2 = np.linalg.eigvals(np.linalg.solve(M[np.ix_(act, act)], K[np.ix_(act, act)])).real
+            out = max(out, math.sqrt(max(w2.max(), 0.0)))
+    return out
+
+
+def default_dt(model, solver, speed):
+    """dt from the modes kept (steps_per_mode steps per period of mode `modes_kept`) and the speed
+    (at least 40 steps per panel)."""
+    f = model.modes().frequencies
+    f_cut = f[min(solver.modes_kept, f.size) - 1]
+    panel = float(np.min(np.diff(model.deck_x)))
+    return min(1.0 / (solver.steps_per_mode * f_cut), panel / (40.0 * speed))
+
+
+def setup(scenario, speeds=None, model=None):
+    speeds = np.atleast_1d(np.asarray(scenario.speeds if speeds is None else speeds, float))
+    if np.any(speeds <= 0):
+        raise InputError(scenario.file, "speeds", "a speed must be greater than zero")
+    if model is None:
+        model = BridgeModel(scenario.bridge, condense=scenario.solver.condense, damping=scenario.damping)
+    fleet, layout = build_fleet(scenario)
+    solver = scenario.solver
+    if solver.dt is not None:
+        dt = solver.dt
+    else:
+        dt = min(default_dt(model, solver, v) for v in speeds)
+    if solver.integrator == "central_difference":
+        omega = max(model.omega_max, vehicle_omega_max(fleet))
+        limit = integrators.CentralDifference.critical_dt(omega)
+        if solver.dt is None:
+            dt = min(dt, 0.9 * limit)
+        elif dt >= limit:
+            raise InputError(scenario.file, "solver.dt",
+                             f"dt = {dt:.6g} s is above the central-difference stability limit 2/ω_max = {limit:.6g} s "
+                             f"(ω_max = {omega:.6g} rad/s); use dt < {limit:.6g} s or the newmark integrator")
+    travel = travel_distance(layout, model.deck_x)
+    if travel <= 0:
+        raise InputError(scenario.file, "trains", "the train never reaches the span (check start and direction)")
+    n_steps = np.ceil((travel / speeds + solver.extra_time) / dt).astype(int)
+    entry_x = (float(model.deck_x[0]), float(model.deck_x[-1]))
+    return CaseSetup(model, fleet, layout, dt, n_steps, speeds, entry_x, travel)
+
+
+# ---------------------------------------------------------------- recording
+class Recorder:
+    """Keeps the running envelopes of every member and joint, and histories of the outputs asked for."""
+
+    def __init__(self, model, S, n_max, member_sel, joint_sel, history, fleet=None, vehicle_history=False, every=1):
+        self.model, self.S = model, S
+        self.member_sel, self.joint_sel = member_sel, joint_sel
+        nm, nj = len(model.member_ids), len(model.joint_ids)
+        self.env = {k: np.full((S, n), s * np.inf) for k, n, s in
+                    (("member_max", nm, -1), ("member_min", nm, 1), ("joint_max", nj, -1), ("joint_min", nj, 1))}
+        self.history = history
+        n_rec = n_max + 1 if history else 0
+        self.t = np.zeros(n_rec)
+        self.joint = np.zeros((n_rec, S, len(joint_sel)))
+        self.member = np.zeros((n_rec, S, len(member_sel)))
+        self.vehicle_history = vehicle_history and history
+        if self.vehicle_history:
+            nv, nw = len(fleet.ids), fleet.vehicle.size
+            self.body = np.zeros((n_rec, S, nv, 3), np.float32)
+            self.contact = np.zeros((n_rec, S, nw), np.float32)
+        # Responses as linear maps of the DOF vector, computed once.
+        self.out_rows = np.vstack([-model.Jv, model.R])          # deflection (down +), member force
+        self.nj = nj
+
+    def record(self, n, t, D, active, body=None, contact=None):
+        out = D @ self.out_rows.T
+        defl, force = out[:, :self.nj], out[:, self.nj:]
+        a = active[:, None]
+        e = self.env
+        np.maximum(e["member_max"], np.where(a, force, -np.inf), out=e["member_max"])
+        np.minimum(e["member_min"], np.where(a, force, np.inf), out=e["member_min"])
+        np.maximum(e["joint_max"], np.where(a, defl, -np.inf), out=e["joint_max"])
+        np.minimum(e["joint_min"], np.where(a, defl, np.inf), out=e["joint_min"])
+        if self.history:
+            self.t[n] = t
+            self.joint[n] = defl[:, self.joint_sel]
+            self.member[n] = force[:, self.member_sel]
+            if self.vehicle_history and body is not None:
+                self.body[n] = body
+                self.contact[n] = contact
+
+
+# ---------------------------------------------------------------- the two loops
+def run_partitioned(case, scenario, ic, recorder, progress=None):
+    """Partitioned loop: the same component code the ROS nodes run, batched over speeds."""
+    scheme = scenario.solver.integrator
+    bridge = BridgeComponent(case.model, case.layout, scheme, case.dt, case.speeds, case.fleet.Mu)
+    vehicles = VehicleComponent(case.fleet, case.layout, scheme, case.dt, case.speeds, ic, case.entry_x)
+    kin = bridge.kinematics()
+    vehicles.start(kin)
+    n_max = int(case.n_steps.max())
+    _record(recorder, 0, case, bridge.displacement, vehicles, vehicles.contact_force)
+    for n in range(n_max):
+        forces = vehicles.step(kin)                  # vehicles -> bridge: contact forces
+        bridge.step(forces)
+        kin = bridge.kinematics()                    # bridge -> vehicles: wheel kinematics
+        _check_finite(bridge.displacement, n + 1, case)
+        _record(recorder, n + 1, case, bridge.displacement, vehicles, vehicles.contact_forces(kin))
+        if progress is not None and n % 2000 == 0:
+            progress(n, n_max)
+    return vehicles.tensile_steps
+
+
+def _record(recorder, n, case, D, vehicles, forces, body=None):
+    active = n <= case.n_steps
+    if body is None and recorder.vehicle_history:
+        body = vehicles.body_state()[0]
+    recorder.record(n, n * case.dt, D, active, body, forces)
+
+
+def _check_finite(D, n, case):
+    if not np.all(np.isfinite(D)):
+        bad = np.nonzero(~np.all(np.isfinite(D), axis=1))[0]
+        speeds = ", ".join(f"{case.speeds[b]:.4g} m/s" for b in bad)
+        raise SimulationError(f"the solution diverged (non-finite displacements) at step {n} for speed {speeds}")
+
+
+def run_monolithic(case, scenario, ic, recorder, progress=None):
+    """Eq. (6): assemble [M]_R, [C]_R, [K]_R and {F}_R of bridge + vehicles at every step and solve.
+
+    One case (speed) at a time. State x = [bridge DOFs D, (y_b, φ_b, θ_b) of every vehicle].
+    """
+    if case.speeds.size != 1:
+        raise ValueError("run_monolithic integrates one speed at a time")
+    model, fleet, layout, dt = case.model, case.fleet, case.layout, case.dt
+    n, V, nw = model.n, len(fleet.ids), fleet.vehicle.size
+    contact = ContactMap(model.deck_x, model.plane_spacing, layout.lateral)
+    Gbig = np.zeros((nw, 3 * V))                               # z = Gbig q
+    Gbig[np.arange(nw)[:, None], 3 * fleet.vehicle[:, None] + np.arange(3)] = fleet.G
+    Mv = np.zeros((3 * V, 3 * V))
+    for v in range(V):
+        Mv[3 * v:3 * v + 3, 3 * v:3 * v + 3] = fleet.M[v]
+    explicit = scenario.solver.integrator == "central_difference"
+    ic_vec = np.array([ic.bounce, ic.pitch, ic.roll]) if ic is not None else np.zeros(3)
+    n_max = int(case.n_steps.max())
+    tensile = np.zeros((1, nw), np.int64)
+    k, c, mu = fleet.k, fleet.c, fleet.Mu
+
+    def matrices(step):
+        idx, w = contact.weights(layout.positions(step * dt, case.speeds))
+        W = np.zeros((nw, 2 * model.n_deck))
+        np.add.at(W, (np.repeat(np.arange(nw), 4), idx[0].ravel()), w[0].ravel())
+        Nb = W @ model.Jdeck                                   # w = Nb D (eq. 7)
+        M = np.zeros((n + 3 * V, n + 3 * V)); K = np.zeros_like(M); C = np.zeros_like(M)
+        M[:n, :n] = model.M + Nb.T @ (mu[:, None] * Nb)        # unsprung mass moves with the bridge (eqs. 5, 8)
+        M[n:, n:] = Mv
+        for A, coef, base in ((K, k, model.K), (C, c, model.C)):
+            A[:n, :n] = base + Nb.T @ (coef[:, None] * Nb)
+            A[:n, n:] = -Nb.T @ (coef[:, None] * Gbig)
+            A[n:, :n] = A[:n, n:].T
+            A[n:, n:] = Gbig.T @ (coef[:, None] * Gbig)
+        F = np.concatenate([-Nb.T @ (fleet.P0 + mu * G_ACC), np.zeros(3 * V)])   # static wheel loads
+        return M, C, K, F, Nb
+
+    x, v = np.zeros(n + 3 * V), np.zeros(n + 3 * V)
+    M, C, K, F, Nb = matrices(0)
+    a = np.linalg.solve(M, F - C @ v - K @ x)
+    if explicit:
+        v = v - 0.5 * dt * a                                   # v holds v_{n-1/2}
+    done = np.zeros(V, bool)
+    for step in range(n_max + 1):
+        v_now = v + 0.5 * dt * a if explicit else v
+        new = entered(layout, case.speeds, step * dt, case.entry_x)[0] & ~done   # same rule as partitioned
+        if new.any():
+            done |= new
+            if ic_vec.any():
+                for j in np.nonzero(new)[0]:
+                    x[n + 3 * j:n + 3 * j + 3] += np.where(fleet.active[j], ic_vec, 0.0)
+                a = np.linalg.solve(M, F - C @ v_now - K @ x)
+                if explicit:
+                    v = v_now - 0.5 * dt * a
+        z, zd = Gbig @ x[n:], Gbig @ v_now[n:]
+        force = fleet.P0 + mu * (G_ACC + Nb @ a[:n]) + k * (Nb @ x[:n] - z) + c * (Nb @ v_now[:n] - zd)
+        if step > 0:
+            tensile[0] += force < 0
+        _record(recorder, step, case, x[None, :n], None, force[None], body=x[None, n:].reshape(1, V, 3))
+        if step == n_max:
+            break
+        if explicit:
+            a = np.linalg.solve(M, F - C @ v_now - K @ x)
+            v = v + dt * a
+            x = x + dt * v
+            M, C, K, F, Nb = matrices(step + 1)
+        else:
+            M, C, K, F, Nb = matrices(step + 1)
+            g_, b_ = 0.5, 0.25
+            dp = x + dt * v + (0.5 - b_) * dt * dt * a
+            vp = v + (1 - g_) * dt * a
+            a = np.linalg.solve(M + g_ * dt * C + b_ * dt * dt * K, F - C @ vp - K @ dp)
+            x = dp + b_ * dt * dt * a
+            v = vp + g_ * dt * a
+        _check_finite(x[None], step + 1, case)
+        if progress is not None and step % 2000 == 0:
+            progress(step, n_max)
+    return tensile

@@ -1,0 +1,229 @@
+"""Vehicles (R-447 §2.2, §2.4, §2.5): moving forces, sprung masses and sprung rigid bodies.
+
+Every vehicle carries three body DOFs q = (bounce y_b, pitch φ_b, roll θ_b), up positive, measured
+from static equilibrium on rigid ground. Wheel i sits at longitudinal offset l_i from the body
+centroid (positive forward) and lateral offset s_i = ±b, so the body point above it moves
+z_i = y_b + l_i φ_b + s_i θ_b = G_i q. With wheel (bridge) displacement w_i:
+
+    M_b ÿ_b + Σ [c_y (ż_i − ẇ_i) + k_y (z_i − w_i)]       = 0     eq. (2)
+    I_b φ̈_b + Σ [c_y (ż_i − ẇ_i) + k_y (z_i − w_i)] l_i   = 0     eq. (3)
+    J_b θ̈_b + Σ [c_y (ż_i − ẇ_i) + k_y (z_i − w_i)] s_i   = 0     eq. (4)
+
+and the contact force at the rail (compressive positive), eq. (5) with the damper term added:
+
+    F_i = M_u (g + ẅ_i) + k_y (w_i − z_i) + c_y (ẇ_i − ż_i) + P0_i
+
+where P0_i is the wheel's share of the body weight (M_s g = M_b g / n for a symmetric body; in
+general the static spring forces on rigid ground). Unused DOFs (pitch and roll of a sprung mass,
+all DOFs of a moving force) have unit mass and no coupling, so they stay at rest.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import integrators
+from .contact import WheelLayout
+
+G_ACC = 9.80665
+
+
+@dataclass
+class Fleet:
+    """Arrays describing a set of vehicles and their wheels (no state)."""
+    ids: list
+    models: list
+    M: np.ndarray       # (V, 3, 3)
+    K: np.ndarray       # (V, 3, 3)
+    C: np.ndarray       # (V, 3, 3)
+    active: np.ndarray  # (V, 3) bool: DOFs the vehicle really has
+    G: np.ndarray       # (n_w, 3) body-point kinematics of each wheel
+    k: np.ndarray       # (n_w,) N/m
+    c: np.ndarray       # (n_w,) N s/m
+    Mu: np.ndarray      # (n_w,) kg unsprung mass per wheel
+    P0: np.ndarray      # (n_w,) N static spring force (or applied force for moving_force)
+    vehicle: np.ndarray  # (n_w,) vehicle index
+
+    @property
+    def static_force(self):
+        """Static contact force of each wheel on rigid ground, N."""
+        return self.P0 + self.Mu * G_ACC
+
+    def subset(self, vehicles):
+        vehicles = np.atleast_1d(vehicles)
+        keep = np.isin(self.vehicle, vehicles)
+        remap = -np.ones(len(self.ids), int)
+        remap[vehicles] = np.arange(vehicles.size)
+        return Fleet([self.ids[v] for v in vehicles], [self.models[v] for v in vehicles], self.M[vehicles],
+                     self.K[vehicles], self.C[vehicles], self.active[vehicles], self.G[keep], self.k[keep],
+                     self.c[keep], self.Mu[keep], self.P0[keep], remap[self.vehicle[keep]])
+
+
+def _vehicle_wheels(spec, rail_half):
+    """(axle offset behind the vehicle's first axle, G row, side) for each wheel of a vehicle."""
+    wheels = []
+    if spec.model == "sprung_mass":
+        return [(0.0, (1.0, 0.0, 0.0), 0.0)]
+    b = spec.half_gauge if spec.half_gauge is not None else rail_half
+    centroid = spec.centroid if spec.centroid is not None else 0.5 * (spec.axles[0] + spec.axles[-1])
+    for a in spec.axles:
+        l = centroid - a                     # l_i: positive for wheels ahead of the centroid
+        for side in (-1.0, 1.0):             # near rail, far rail
+            g = (0.0, 0.0, 0.0) if spec.model == "moving_force" else (1.0, l, side * b)
+            wheels.append((a, g, side))
+    return wheels
+
+
+def build_fleet(scenario):
+    """Vehicles of all trains of a scenario, in train order, and their wheel layout."""
+    ids, models, Ms, Ks, Cs, act = [], [], [], [], [], []
+    G, k, c, Mu, P0, veh = [], [], [], [], [], []
+    x_start, direction, lateral, fronts, vdir = [], [], [], [], []
+    for t_index, traffic in enumerate(scenario.traffic):
+        track = scenario.track(traffic.track)
+        offsets = traffic.train.axle_offsets()
+        for spec, axle_pos in zip(traffic.train.vehicles, offsets):
+            vi = len(ids)
+            ids.append(spec.name if len(scenario.traffic) == 1 else f"{traffic.track}.{spec.name}")
+            models.append(spec.model)
+            front_behind = axle_pos[0]       # first axle of this vehicle behind the train's first axle
+            fronts.append(traffic.start - traffic.direction * front_behind)
+            vdir.append(traffic.direction)
+            wheels = _vehicle_wheels(spec, track.rail_spacing / 2)
+            g = np.array([w[1] for w in wheels])
+            n = len(wheels)
+            kw = np.full(n, spec.stiffness if spec.model != "moving_force" else 0.0)
+            cw = np.full(n, spec.damping if spec.model != "moving_force" else 0.0)
+            if spec.model == "moving_force":
+                M = np.eye(3)
+                active = np.zeros(3, bool)
+                p0 = np.repeat(np.asarray(spec.axle_loads) / 2.0, 2)   # each axle load shared by its two wheels
+                mu = np.zeros(n)
+            else:
+                if spec.model == "sprung_mass":
+                    M = np.diag([spec.body_mass, 1.0, 1.0])
+                    active = np.array([True, False, False])
+                else:
+                    M = np.diag([spec.body_mass, spec.pitch_inertia, spec.roll_inertia])
+                    active = np.ones(3, bool)
+                mu = np.full(n, spec.unsprung_mass)
+                # Static spring forces on rigid ground: G^T k G q0 = (M_b g, 0, 0), P0 = k G q0
+                Kg = (g * kw[:, None]).T @ g
+                Kg_a = Kg[np.ix_(active, active)]
+                q0 = np.zeros(3)
+                q0[active] = np.linalg.solve(Kg_a, np.array([spec.body_mass * G_ACC, 0.0, 0.0])[active])
+                p0 = kw * (g @ q0)
+            Kv = (g * kw[:, None]).T @ g
+            Cv = (g * cw[:, None]).T @ g
+            Ms.append(M)
+            Ks.append(Kv)
+            Cs.append(Cv)
+            act.append(active)
+            G.append(g), k.append(kw), c.append(cw), Mu.append(mu), P0.append(p0), veh.append(np.full(n, vi))
+            ax = np.array([w[0] for w in wheels])
+            x_start.append(traffic.start - traffic.direction * (front_behind + ax))
+            direction.append(np.full(n, traffic.direction))
+            lateral.append(track.offset + np.array([w[2] for w in wheels]) * track.rail_spacing / 2)
+    fleet = Fleet(ids, models, np.array(Ms), np.array(Ks), np.array(Cs), np.array(act), np.vstack(G),
+                  np.concatenate(k), np.concatenate(c), np.concatenate(Mu), np.concatenate(P0), np.concatenate(veh))
+    layout = WheelLayout(np.concatenate(veh), np.concatenate(x_start), np.concatenate(direction).astype(float),
+                         np.concatenate(lateral), np.array(fronts), np.array(vdir, float), ids)
+    return fleet, layout
+
+
+def entered(layout, speeds, t, entry_x):
+    """(S, V) bool: has each vehicle's first axle reached the span at time t?"""
+    front = layout.vehicle_front + layout.vehicle_direction * np.asarray(speeds, float)[:, None] * t
+    x_in = np.where(layout.vehicle_direction > 0, entry_x[0], entry_x[1])
+    return layout.vehicle_direction * (front - x_in) >= -1e-12
+
+
+class VehicleComponent:
+    """Integrates a set of vehicles (one, or all of them) for a batch of S cases.
+
+    Takes in: wheel kinematics (w, ẇ, ẅ) at step n, each (S, n_w).
+    Gives out: contact forces (S, n_w) for the bridge's step n -> n+1 (eq. 5), and its state.
+    """
+
+    def __init__(self, fleet, layout, scheme, dt, speeds, initial_condition, entry_x):
+        self.fleet, self.layout, self.dt = fleet, layout, dt
+        self.speeds = np.asarray(speeds, float)
+        S, V = self.speeds.size, len(fleet.ids)
+        self.S, self.V = S, V
+        self.integ = integrators.make(scheme, fleet.M, fleet.C, fleet.K, dt)
+        nw = fleet.vehicle.size
+        E = np.zeros((V, nw))
+        E[fleet.vehicle, np.arange(nw)] = 1.0
+        # body generalized force from wheel motion: f (S, V*3) = w @ Bk + wd @ Bc
+        self.Bk = (E[:, None, :] * (fleet.G * fleet.k[:, None]).T[None]).reshape(V * 3, nw).T
+        self.Bc = (E[:, None, :] * (fleet.G * fleet.c[:, None]).T[None]).reshape(V * 3, nw).T
+        self.Gbig = (E[:, None, :] * fleet.G.T[None]).reshape(V * 3, nw).T     # z (S, n_w) = q (S, V*3) @ Gbig^T
+        ic = initial_condition
+        self.ic = np.array([ic.bounce, ic.pitch, ic.roll]) if ic is not None else np.zeros(3)
+        self.entry_x = entry_x             # (x at span start for forward, x at span end for reverse)
+        self.entered = np.zeros((S, V), bool)
+        self.tensile_steps = np.zeros((S, nw), np.int64)
+        self.step_index = 0
+        self.state = None
+        self.contact_force = np.tile(fleet.static_force, (S, 1))   # eq. (5), at the last completed exchange
+        self._sent = None
+
+    # --- helpers
+    def _body_force(self, w, wd):
+        return (w @ self.Bk + wd @ self.Bc).reshape(self.S, self.V, 3)
+
+    def _wheel_motion(self):
+        d, v, _ = self.integ.kinematics(self.state)
+        return d.reshape(self.S, -1) @ self.Gbig.T, v.reshape(self.S, -1) @ self.Gbig.T
+
+    def start(self, kinematics):
+        w, wd, _ = kinematics
+        zero = np.zeros((self.S, self.V, 3))
+        self.state = self.integ.start(zero, zero, self._body_force(w, wd))
+
+    def _apply_entries(self, t, w, wd):
+        """Initial bounce, pitch and roll are imposed when a vehicle's first axle enters the span (§5)."""
+        new = entered(self.layout, self.speeds, t, self.entry_x) & ~self.entered
+        if not new.any():
+            return
+        self.entered |= new
+        if not self.ic.any():
+            return
+        mask = new[..., None] & self.fleet.active[None]
+        self.state[0] = np.where(mask, self.state[0] + self.ic, self.state[0])
+        self.integ.reset_acceleration(self.state, self._body_force(w, wd), mask)
+
+    def step(self, kinematics):
+        """Contact forces for the bridge step n -> n+1; advances the vehicles to n+1."""
+        w, wd, wdd = kinematics
+        dt = self.dt
+        self._apply_entries(self.step_index * dt, w, wd)
+        f = self.fleet
+        # Sent: eq. (5) less the unsprung inertia Mu·ẅ, which the bridge carries implicitly.
+        if self.integ.explicit:
+            z, zd = self._wheel_motion()
+            force = f.P0 + f.Mu * G_ACC + f.k * (w - z) + f.c * (wd - zd)
+            self.integ.step(self.state, self._body_force(w, wd))
+        else:
+            # Predict the wheel motion at n+1 from the kinematics at n (Taylor, 2nd order),
+            # integrate the vehicle to n+1 on it, and send the contact force at n+1.
+            wp = w + dt * wd + 0.5 * dt * dt * wdd
+            wdp = wd + dt * wdd
+            self.integ.step(self.state, self._body_force(wp, wdp))
+            z, zd = self._wheel_motion()
+            force = f.P0 + f.Mu * G_ACC + f.k * (wp - z) + f.c * (wdp - zd)
+        self.step_index += 1
+        self._sent = force
+        return force
+
+    def contact_forces(self, kinematics):
+        """Eq. (5) at the instant of the last forces sent, completed with the bridge's acceleration
+        under the wheels from the kinematics that followed; counts tensile (lifting) wheels."""
+        if self._sent is None:
+            return self.contact_force
+        self.contact_force = self._sent + self.fleet.Mu * kinematics[2]
+        self.tensile_steps += self.contact_force < 0
+        return self.contact_force
+
+    def body_state(self):
+        """(displacement, velocity, acceleration) of every vehicle body, each (S, V, 3)."""
+        return self.integ.kinematics(self.state)
