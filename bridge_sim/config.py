@@ -482,8 +482,9 @@ class OutputSpec:
     units: dict = field(default_factory=dict)
 
 
-DEFAULT_UNITS = {"length": "m", "deflection": "mm", "force": "kN", "stress": "MPa", "speed": "km/h", "time": "s"}
-UNIT_DIMENSIONS = {"length": "length", "deflection": "length", "force": "force", "stress": "stress", "speed": "speed", "time": "time"}
+DEFAULT_UNITS = {"length": "m", "deflection": "mm", "force": "kN", "moment": "kN*m", "stress": "MPa", "speed": "km/h", "time": "s"}
+UNIT_DIMENSIONS = {"length": "length", "deflection": "length", "force": "force", "moment": "moment", "stress": "stress",
+                   "speed": "speed", "time": "time"}
 
 
 @dataclass

@@ -58,16 +58,22 @@ class ContactMap:
 
     def weights(self, x):
         """Deck indices (…, n_w, 4) into [near deck…, far deck…] and weights (…, n_w, 4) for wheel x (…, n_w)."""
-        k = np.clip(np.searchsorted(self.deck_x, x, side="right") - 1, 0, self.n_deck - 2)
-        alpha = (x - self.deck_x[k]) / self.panel[k]
+        k = np.searchsorted(self.deck_x, x, side="right") - 1
+        np.clip(k, 0, self.n_deck - 2, out=k)
         on = (x >= self.deck_x[0]) & (x <= self.deck_x[-1])
-        alpha = np.where(on, alpha, 0.0)
-        beta = 1.0 - alpha
-        lam = np.broadcast_to(self.lam, x.shape)
-        lbar = (1.0 - lam) * on
-        lam = lam * on
-        idx = np.stack([k, k + 1, self.n_deck + k, self.n_deck + k + 1], axis=-1)
-        w = np.stack([beta * lbar, alpha * lbar, beta * lam, alpha * lam], axis=-1)
+        alpha = (x - self.deck_x[k]) / self.panel[k] * on
+        lam = self.lam * on
+        lbar = on - lam
+        idx = np.empty(x.shape + (4,), np.intp)
+        idx[..., 0] = k
+        idx[..., 1] = k + 1
+        idx[..., 2] = k + self.n_deck
+        idx[..., 3] = k + self.n_deck + 1
+        w = np.empty(x.shape + (4,))
+        w[..., 1] = alpha * lbar
+        w[..., 0] = lbar - w[..., 1]          # β λ̄
+        w[..., 3] = alpha * lam
+        w[..., 2] = lam - w[..., 3]           # β λ
         return idx, w
 
     @staticmethod

@@ -46,24 +46,32 @@ class BridgeComponent:
         """Unsprung mass lumped onto the deck joints at step n: Md = Σ Mu_i w_i w_iᵀ, (S, 2nd, 2nd)."""
         if self.unsprung is None:
             return None
-        idx, w = self.contact.weights(self.positions(n))
-        Wd = np.zeros((self.S, w.shape[1], 2 * self.model.n_deck))
-        s_i, w_i = np.meshgrid(np.arange(self.S), np.arange(w.shape[1]), indexing="ij")
-        for c in range(4):
-            np.add.at(Wd, (s_i, w_i, idx[..., c]), w[..., c])
-        return np.einsum("swi,w,swj->sij", Wd, self.unsprung, Wd)
+        idx, w = self.weights(n)
+        S, nw = w.shape[:2]
+        m = 2 * self.model.n_deck
+        # Wd[s, i, :] = the four interpolation weights of wheel i (eq. 7) scattered over the deck joints
+        flat = (np.arange(S * nw)[:, None] * m + idx.reshape(S * nw, 4)).ravel()
+        Wd = np.bincount(flat, w.ravel(), minlength=S * nw * m).reshape(S, nw, m)
+        return np.einsum("swi,swj->sij", Wd * self.unsprung[:, None], Wd)
 
     def positions(self, n):
         return self.layout.positions(n * self.dt, self.speeds)
 
+    def weights(self, n):
+        """Contact weights at step n; each step's are computed once (kinematics and loads share them)."""
+        cache = getattr(self, "_weights", None)
+        if cache is None or cache[0] != n:
+            self._weights = cache = (n, *self.contact.weights(self.positions(n)))
+        return cache[1], cache[2]
+
     def loads(self, forces, n):
         """DOF load vector (S, n_dof) of wheel forces at the positions of step n (eqs. 11–12)."""
-        idx, w = self.contact.weights(self.positions(n))
+        idx, w = self.weights(n)
         return -(self.contact.to_deck(forces, idx, w) @ self.model.Jdeck)
 
     def kinematics(self):
         """Eqs. (7)–(8): displacement, velocity and acceleration under every wheel at step n."""
-        idx, w = self.contact.weights(self.positions(self.step_index))
+        idx, w = self.weights(self.step_index)
         d, v, a = self.integ.kinematics(self.state)
         deck = np.stack([d, v, a]) @ self.model.Jdeck.T          # (3, S, 2 n_deck)
         return tuple(self.contact.at_wheels(deck[i], idx, w) for i in range(3))

@@ -30,6 +30,7 @@ DIMENSIONS = {
     "frequency": "Hz",
     "angle": "rad",
     "stress": "Pa",
+    "moment": "N*m",
     "dimensionless": "",
 }
 

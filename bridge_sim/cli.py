@@ -1,0 +1,168 @@
+"""`bridge-sim`: run, sweep, modes, replay.
+
+Bad input prints one line naming the file, the key and the problem, and exits with code 2.
+"""
+import argparse
+import sys
+from pathlib import Path
+
+from .errors import InputError, SimulationError
+
+
+def _parser():
+    p = argparse.ArgumentParser(prog="bridge-sim", description="Coupled train/bridge dynamics and impact factors (AAR R-447).")
+    sub = p.add_subparsers(dest="command", required=True)
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("scenario", help="scenario YAML (config/scenarios/...)")
+    common.add_argument("--coupling", choices=("partitioned", "monolithic"), help="override solver.coupling")
+    common.add_argument("--integrator", choices=("newmark", "central_difference"), help="override solver.integrator")
+    common.add_argument("--dt", help="override solver.dt, e.g. '0.5 ms'")
+    r = sub.add_parser("run", parents=[common], help="one run (one speed, one initial condition)")
+    r.add_argument("--speed", help="speed with units, e.g. '50 mph' (default: the scenario's first)")
+    r.add_argument("--case", help="initial-condition name (default: the scenario's first)")
+    r.add_argument("--out", default="results/run", help="output directory")
+    r.add_argument("--format", choices=("npz", "csv"), help="time-history format (default: the scenario's)")
+    r.add_argument("--mode", choices=("inprocess", "ros"), default="inprocess",
+                   help="inprocess (default) or ros: the ROS 2 node system")
+    r.add_argument("--composed", action="store_true", help="with --mode ros: all nodes in one process")
+    s = sub.add_parser("sweep", parents=[common], help="every speed × initial-condition case, in parallel")
+    s.add_argument("--out", default="results/sweep", help="output directory")
+    s.add_argument("--workers", type=int, help="local worker processes (default: cores)")
+    s.add_argument("--scheduler", help="Dask scheduler address tcp://HOST:PORT (default: local process pool)")
+    s.add_argument("--batch", type=int, help="speeds per integration batch")
+    s.add_argument("--format", choices=("npz", "csv"), help="time-history format")
+    s.add_argument("--no-history", action="store_true", help="do not write time histories")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    m = sub.add_parser("modes", parents=[common], help="natural frequencies of the bridge")
+    m.add_argument("--count", type=int, default=12, help="how many modes to print")
+    rp = sub.add_parser("replay", help="republish an MCAP recording with /clock (like ros2 bag play)")
+    rp.add_argument("bag")
+    rp.add_argument("--rate", type=float, default=1.0)
+    rp.add_argument("rest", nargs=argparse.REMAINDER)
+    return p
+
+
+def _overrides(args):
+    from .units import quantity
+    o = {}
+    if args.coupling:
+        o["coupling"] = args.coupling
+    if args.integrator:
+        o["integrator"] = args.integrator
+    if args.dt:
+        o["dt"] = quantity(args.dt, "time", ("--dt", "dt"), positive=True)
+    return o
+
+
+def _load(args, speeds=None):
+    from .config import load_scenario
+    from .sweep import apply_overrides
+    sc = load_scenario(args.scenario, speeds=speeds)
+    apply_overrides(sc, _overrides(args))
+    return sc
+
+
+def cmd_run(args):
+    from . import analysis, arema, results
+    from .bridge import BridgeModel
+    sc = _load(args, [args.speed] if args.speed else None)
+    ic = sc.initial_conditions[0]
+    if args.case:
+        names = [c.name for c in sc.initial_conditions]
+        if args.case not in names:
+            raise InputError(args.scenario, "initial_conditions", f"no initial condition named {args.case!r} (have: {', '.join(names)})")
+        ic = sc.initial_conditions[names.index(args.case)]
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if args.mode == "ros":
+        from .ros.launcher import run_ros
+        return run_ros(args.scenario, args.speed or sc.speed_labels[0], ic.name, out, composed=args.composed)
+    speeds, labels = sc.speeds[:1], sc.speed_labels[:1]
+    res = analysis.simulate(sc, speeds, labels, ic)[0]
+    model = BridgeModel(sc.bridge, condense=sc.solver.condense)
+    limits = arema.member_limits(model)
+    girder = sc.bridge.kind == "girder"
+    results.write_impact_csv(out / "impact.csv", [res], sc.outputs.units, girder, limits)
+    path = results.write_history(out, res, sc.outputs.units, args.format or sc.outputs.history_format)
+    msel, jsel = analysis.selection(model, sc)
+    md = results.markdown_table([res], sc.outputs.units, girder, {model.member_ids[i] for i in msel},
+                                {model.joint_ids[j] for j in jsel}, limits)
+    (out / "impact.md").write_text(f"# {sc.name}\n\n{md}")
+    print(md)
+    if res.tensile_steps:
+        print(f"warning: {res.tensile_wheels} wheel(s) had a tensile contact force on {res.tensile_steps} wheel-steps "
+              f"(wheels never lift in this model, §2.2)", file=sys.stderr)
+    print(f"wrote {out / 'impact.csv'}" + (f" and {path}" if path else ""))
+    return 0
+
+
+def cmd_sweep(args):
+    from . import analysis, arema, results
+    from .bridge import BridgeModel
+    from .sweep import sweep
+    sc = _load(args)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    entries = sweep(sc, str(Path(args.scenario).resolve()), workers=args.workers, scheduler=args.scheduler,
+                    batch_size=args.batch, overrides=_overrides(args),
+                    history_dir=None if args.no_history or not sc.outputs.history else str(out),
+                    history_format=args.format or sc.outputs.history_format, progress=not args.quiet)
+    ok = [e["result"] for e in entries if "result" in e]
+    model = BridgeModel(sc.bridge, condense=sc.solver.condense)
+    limits = arema.member_limits(model)
+    girder = sc.bridge.kind == "girder"
+    results.write_impact_csv(out / "impact.csv", ok, sc.outputs.units, girder, limits)
+    results.write_cases_csv(out / "cases.csv", entries, sc.outputs.units)
+    msel, jsel = analysis.selection(model, sc)
+    md = results.markdown_table(ok, sc.outputs.units, girder, {model.member_ids[i] for i in msel},
+                                {model.joint_ids[j] for j in jsel}, limits)
+    (out / "impact.md").write_text(f"# {sc.name}\n\n{md}")
+    report = getattr(__import__("bridge_sim", fromlist=["report"]), "report", None) if _has_report() else None
+    if report is not None:
+        report.write_report(sc, entries, out)
+    failed = [e for e in entries if "error" in e]
+    print(f"{len(ok)} of {len(entries)} cases done; wrote {out / 'impact.csv'}, {out / 'impact.md'}, {out / 'cases.csv'}")
+    for e in failed:
+        print(f"failed: {e['label']} / {e['ic']}: {e['error']}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+def _has_report():
+    import importlib.util
+    return importlib.util.find_spec("bridge_sim.report") is not None
+
+
+def cmd_modes(args):
+    from .bridge import BridgeModel
+    sc = _load(args)
+    model = BridgeModel(sc.bridge, condense=sc.solver.condense, damping=sc.damping)
+    f = model.modes(args.count).frequencies
+    print(f"{sc.bridge.name}: {model.n} DOFs ({'condensed to vertical' if model.condensed else 'full'})")
+    print("mode  frequency [Hz]  period [s]")
+    for i, fi in enumerate(f, 1):
+        print(f"{i:4d}  {fi:14.4f}  {1 / fi if fi > 0 else float('inf'):10.5f}")
+    return 0
+
+
+def cmd_replay(args):
+    from .ros import replay
+    return replay.main([args.bag, "--rate", str(args.rate), *args.rest])
+
+
+def main(argv=None):
+    args = _parser().parse_args(argv)
+    try:
+        return {"run": cmd_run, "sweep": cmd_sweep, "modes": cmd_modes, "replay": cmd_replay}[args.command](args) or 0
+    except InputError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except SimulationError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

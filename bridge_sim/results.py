@@ -1,0 +1,142 @@
+"""Writing results: impact tables (CSV and Markdown), per-case summaries and time histories.
+
+Every CSV column names its unit; values are in the units the scenario's `outputs.units` chose.
+"""
+import csv
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+
+from .units import to_unit
+
+
+def case_name(speed_label, ic_name):
+    safe = re.sub(r"[^A-Za-z0-9.]+", "_", f"{speed_label}_{ic_name}").strip("_")
+    return safe
+
+
+def _fmt(x, digits=6):
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return ""
+    return f"{x:.{digits}g}"
+
+
+def impact_columns(units, girder):
+    mq = ("moment", units["moment"]) if girder else ("force", units["force"])
+    cols = ["case", f"speed [{units['speed']}]", "initial_condition", "item", "id", "kind", "plane"]
+    for q, u in (mq, ("stress", units["stress"]), ("deflection", units["deflection"])):
+        cols += [f"{w}_{q} [{u}]" for w in ("static_max", "static_min", "dynamic_max", "dynamic_min")]
+    cols += ["impact_positive [%]", "impact_negative [%]", "impact [%]", "arema_limit [%]"]
+    return cols
+
+
+def impact_rows(result, units, girder, arema_limits=None):
+    """One row per member and per joint of one case."""
+    rows = []
+    name = case_name(result.speed_label, result.initial_condition)
+    speed = to_unit(result.speed, "speed", units["speed"])
+    fq, fu = ("moment", units["moment"]) if girder else ("force", units["force"])
+    st, dy, imp = result.static, result.dynamic, result.impact
+    for i, mid in enumerate(result.member_ids):
+        vals = [st["member_max"][i], st["member_min"][i], result.dynamic["member_max"][i], dy["member_min"][i]]
+        div = result.member_divisor[i]
+        force = [to_unit(v, fq, fu) for v in vals]
+        stress = [to_unit(v / div, "stress", units["stress"]) if np.isfinite(div) else float("nan") for v in vals]
+        lim = arema_limits[i] * 100 if arema_limits is not None else float("nan")
+        rows.append([name, _fmt(speed), result.initial_condition, "member", mid, result.member_kinds[i], result.member_planes[i],
+                     *map(_fmt, force), *map(_fmt, stress), "", "", "", "",
+                     _fmt(imp["member_pos"][i] * 100), _fmt(imp["member_neg"][i] * 100), _fmt(imp["member_gov"][i] * 100), _fmt(lim, 4)])
+    for i, jid in enumerate(result.joint_ids):
+        vals = [st["joint_max"][i], st["joint_min"][i], dy["joint_max"][i], dy["joint_min"][i]]
+        defl = [to_unit(v, "length", units["deflection"]) for v in vals]
+        rows.append([name, _fmt(speed), result.initial_condition, "joint", jid, "joint", result.joint_planes[i],
+                     "", "", "", "", "", "", "", "", *map(_fmt, defl),
+                     _fmt(imp["joint_pos"][i] * 100), _fmt(imp["joint_neg"][i] * 100), _fmt(imp["joint_gov"][i] * 100), ""])
+    return rows
+
+
+def write_impact_csv(path, results, units, girder, arema_limits=None, only=None):
+    """impact.csv: one row per case × member or joint. ``only``: (member ids, joint ids) to keep, or None."""
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(impact_columns(units, girder))
+        for r in results:
+            for row in impact_rows(r, units, girder, arema_limits):
+                if only is None or row[4] in (only[0] if row[3] == "member" else only[1]):
+                    w.writerow(row)
+
+
+def write_cases_csv(path, entries, units):
+    """cases.csv: one row per case with its status (ok or the failure), dt, steps and tensile contacts."""
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["case", f"speed [{units['speed']}]", "initial_condition", "status", "dt [s]", "n_steps [-]",
+                    "tensile_contact_steps [-]", "tensile_wheels [-]", "message"])
+        for e in entries:
+            r = e.get("result")
+            w.writerow([case_name(e["label"], e["ic"]), _fmt(to_unit(e["speed"], "speed", units["speed"])), e["ic"],
+                        "ok" if r is not None else "failed",
+                        _fmt(r.dt) if r else "", r.n_steps if r else "", r.tensile_steps if r else "",
+                        r.tensile_wheels if r else "", e.get("error", "")])
+
+
+def markdown_table(results, units, girder, members, joints, arema_limits=None):
+    """A Markdown table: per member/joint, % impact (governing sign) at each case."""
+    if not results:
+        return "_no successful cases_\n"
+    heads = [f"{_fmt(to_unit(r.speed, 'speed', units['speed']), 4)} {units['speed']} / {r.initial_condition}" for r in results]
+    r0 = results[0]
+    out = []
+    qname = "moment" if girder else "stress"
+    qunit = units["moment"] if girder else units["stress"]
+    out.append(f"| item | kind | max static {qname if not girder else 'moment'} / deflection | " + " | ".join(heads) + " | AREMA limit |")
+    out.append("|" + "---|" * (len(heads) + 4))
+    for i, mid in enumerate(r0.member_ids):
+        if members is not None and mid not in members:
+            continue
+        smax, smin = r0.static["member_max"][i], r0.static["member_min"][i]
+        conv = (lambda v: to_unit(v, "moment", qunit)) if girder else (lambda v: to_unit(v / r0.member_divisor[i], "stress", qunit))
+        static = f"{_fmt(conv(smax), 5)} ({_fmt(conv(smin), 4)}) {qunit}" if smin < 0 < smax else f"{_fmt(conv(smax if abs(smax) >= abs(smin) else smin), 5)} {qunit}"
+        cells = [_fmt(r.impact["member_gov"][i] * 100, 4) or "—" for r in results]
+        lim = _fmt(arema_limits[i] * 100, 3) + " %" if arema_limits is not None else ""
+        out.append(f"| member {mid} | {r0.member_kinds[i]} | {static} | " + " | ".join(cells) + f" | {lim} |")
+    for i, jid in enumerate(r0.joint_ids):
+        if joints is not None and jid not in joints:
+            continue
+        static = f"{_fmt(to_unit(r0.static['joint_max'][i], 'length', units['deflection']), 5)} {units['deflection']}"
+        cells = [_fmt(r.impact["joint_gov"][i] * 100, 4) or "—" for r in results]
+        out.append(f"| joint {jid} | joint | {static} | " + " | ".join(cells) + " | |")
+    return "\n".join(out) + "\n\nImpact in % (the larger of the tension and compression impacts, §5).\n"
+
+
+def write_history(out_dir, result, units, fmt="npz"):
+    """Time histories of one case: SI in npz (keys name their unit), user units in CSV."""
+    h = result.history
+    if not h:
+        return None
+    name = case_name(result.speed_label, result.initial_condition)
+    out_dir = Path(out_dir)
+    if fmt == "npz":
+        path = out_dir / f"history_{name}.npz"
+        data = {"t_s": h["t"], "joint_deflection_m": h["joint_deflection"], "member_force_N": h["member_force"],
+                "joint_ids": np.array(h["joint_ids"]), "member_ids": np.array(h["member_ids"]),
+                "static_travel_m": h["static_s"], "static_joint_deflection_m": h["static_joint"],
+                "static_member_force_N": h["static_member"]}
+        if "vehicle_state" in h:
+            data.update({"vehicle_state_m_rad": h["vehicle_state"], "contact_force_N": h["contact_force"],
+                         "vehicle_ids": np.array(h["vehicle_ids"])})
+        np.savez_compressed(path, **data)
+        return path
+    path = out_dir / f"history_{name}.csv"
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow([f"t [{units['time']}]"] + [f"joint {j} deflection [{units['deflection']}]" for j in h["joint_ids"]]
+                   + [f"member {m} force [{units['force']}]" for m in h["member_ids"]])
+        t = to_unit(h["t"], "time", units["time"])
+        jd = to_unit(h["joint_deflection"], "length", units["deflection"])
+        mf = to_unit(h["member_force"], "force", units["force"])
+        for k in range(t.size):
+            w.writerow([f"{t[k]:.6g}"] + [f"{v:.6g}" for v in jd[k]] + [f"{v:.6g}" for v in mf[k]])
+    return path

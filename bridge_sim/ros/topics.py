@@ -1,0 +1,24 @@
+"""Topic names and QoS of a bridge_sim system. Names are relative, so a namespace or remapping
+places a whole system under e.g. /line_4/bridge_17; /clock is global by ROS convention (see
+docs/ros.md for keeping several systems' clocks apart)."""
+
+WHEEL_KINEMATICS = "wheel_kinematics"      # bridge_sim_msgs/WheelKinematics, bridge -> vehicles (broadcast)
+CONTACT_FORCES = "contact_forces"          # bridge_sim_msgs/WheelContactForces, each vehicle -> bridge
+BRIDGE_RESPONSE = "bridge_response"        # bridge_sim_msgs/BridgeResponse
+VEHICLE_STATE = "vehicle_state"            # bridge_sim_msgs/VehicleState
+BRIDGE_MODEL = "bridge_model"              # bridge_sim_msgs/BridgeModel, latched (transient local)
+IMPACT_ENVELOPE = "impact_envelope"        # bridge_sim_msgs/ImpactEnvelope
+DIAGNOSTICS = "diagnostics"                # diagnostic_msgs/DiagnosticArray
+CLOCK = "/clock"                           # rosgraph_msgs/Clock
+
+
+def lockstep_qos():
+    """Reliable, keep-all: no lockstep message may be dropped."""
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    return QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE, depth=1000)
+
+
+def latched_qos():
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
