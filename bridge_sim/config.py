@@ -66,13 +66,27 @@ class Section:
             raise InputError(self.file, self.key(name), f"expected a name, got {value!r}")
         return str(value)
 
-    def number(self, name, default=KeyError, positive=False):
+    def number(self, name, default=KeyError, positive=False, integer=False):
         value = self.raw(name, default)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise InputError(self.file, self.key(name), f"expected a number, got {value!r}")
+        if integer and not float(value).is_integer():
+            raise InputError(self.file, self.key(name), f"expected a whole number, got {value!r}")
         if positive and value <= 0:
             raise InputError(self.file, self.key(name), f"must be greater than zero, got {value!r}")
+        return int(value) if integer else value
+
+    def flag(self, name, default=KeyError):
+        value = self.raw(name, default)
+        if not isinstance(value, bool):
+            raise InputError(self.file, self.key(name), f"expected true or false, got {value!r}")
         return value
+
+    def ids(self, name, default=KeyError):
+        value = self.raw(name, default)
+        if not isinstance(value, list):
+            raise InputError(self.file, self.key(name), f"expected a list of ids, got {value!r}")
+        return [_id(v, self.file, f"{self.key(name)}[{i}]") for i, v in enumerate(value)]
 
     def sub(self, name, default=KeyError):
         value = self.raw(name, default)
@@ -94,13 +108,32 @@ class Section:
             raise InputError(self.file, self.key(unknown[0]), f"unknown key (known here: {', '.join(sorted(self.used)) or 'none'})")
 
 
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that refuses a key given twice in one mapping (PyYAML would keep the last silently)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for k, _ in node.value:
+            key = self.construct_object(k, deep=True)
+            if not isinstance(key, (str, int, float, bool)):
+                continue
+            if key in seen:
+                raise yaml.constructor.ConstructorError(None, None, f"key {key!r} is given twice", k.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep)
+
+
 def read_yaml(path, key="file"):
     path = Path(path)
     if not path.is_file():
         raise InputError(path, key, "file not found")
     try:
-        with open(path) as f:
-            data = yaml.safe_load(f)
+        with open(path, encoding="utf-8") as f:
+            data = yaml.load(f, Loader=_Loader)
+    except UnicodeDecodeError as e:
+        raise InputError(path, "<top>", f"not a UTF-8 text file (byte {e.start})") from None
+    except OSError as e:
+        raise InputError(path, key, f"cannot read the file: {e.strerror}") from None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark else "?"
@@ -234,6 +267,9 @@ def load_bridge(path):
                     raise InputError(path, ms.key(k), f"member {mid} names joint {j!r}, which is not in joints")
             if start == end:
                 raise InputError(path, ms.key("end"), f"member {mid} starts and ends at joint {start}")
+            (x0, y0), (x1, y1) = [next((j.x, j.y) for j in joints if j.id == k) for k in (start, end)]
+            if x0 == x1 and y0 == y1:
+                raise InputError(path, ms.key("end"), f"member {mid} has zero length (joints {start} and {end} coincide)")
             E = ms.q("E", "modulus", default=E_default, positive=True)
             if E is None:
                 raise InputError(path, ms.key("E"), "missing key (and no material.E default)")
@@ -257,11 +293,12 @@ def load_bridge(path):
         for i, j in enumerate(deck_joints):
             if j not in ids:
                 raise InputError(path, f"deck_joints[{i}]", f"joint {j!r} is not in joints")
-        s.raw("girder", None)
+        if s.has("girder"):
+            raise InputError(path, "girder", "not used for kind: truss (give joints and members)")
     else:
         g = s.sub("girder")
         length = g.q("length", "length", positive=True)
-        n = int(g.number("elements", positive=True))
+        n = g.number("elements", positive=True, integer=True)
         EI = g.q("EI", "bending_stiffness", positive=True)
         mpl = g.q("mass_per_length", "mass_per_length", positive=True)
         Sx = g.q("section_modulus", "section_modulus", default=0.0, nonnegative=True)
@@ -282,14 +319,25 @@ def load_bridge(path):
     if floor_mpl:
         floor_mass = floor_mpl * (xs[-1] - xs[0])
     numbering = s.sub("numbering", default={})
-    fjo = numbering.raw("far_joint_offset", None)
-    fmo = numbering.raw("far_member_offset", None)
+    fjo = numbering.number("far_joint_offset", None, positive=True, integer=True) if numbering.has("far_joint_offset") else None
+    fmo = numbering.number("far_member_offset", None, positive=True, integer=True) if numbering.has("far_member_offset") else None
     numbering.done()
     report = s.sub("report", default={})
-    rep_m = [str(v) for v in report.raw("members", [])]
-    rep_j = [str(v) for v in report.raw("joints", [])]
+    rep_m = report.ids("members", [])
+    rep_j = report.ids("joints", [])
     report.done()
-    far = s.raw("far_plane", {}) or {}
+    fp = s.sub("far_plane", default={})
+    far = {}
+    if fp.has("areas"):
+        areas = fp.sub("areas")
+        far["areas"] = {}
+        for mid in list(areas.data):
+            m = _id(mid, path, areas.key(mid))
+            if kind != "truss" or m not in [mm.id for mm in members]:
+                raise InputError(path, areas.key(mid), f"no truss member {m!r} in members")
+            far["areas"][m] = areas.q(mid, "area", positive=True)
+        areas.done()
+    fp.done()
     s.raw("description", None)
     s.raw("notes", None)
     s.done()
@@ -406,7 +454,7 @@ def load_train(path):
             raise InputError(path, c.key("vehicle"), f"unknown vehicle type {t!r} (defined: {', '.join(templates)})")
         if t not in parsed:
             parsed[t] = parse_vehicle(templates[t], t)
-        count = int(c.number("count", default=1, positive=True))
+        count = c.number("count", default=1, positive=True, integer=True)
         gap = c.q("gap_after", "length", default=None, nonnegative=True)
         if gap is None and i < len(consist) - 1:
             raise InputError(path, c.key("gap_after"), "missing key (distance from this vehicle's last axle to the next vehicle's first axle)")
@@ -523,6 +571,8 @@ def load_scenario(path, speeds=None):
             if abs(y) > half_c + 1e-9:
                 raise InputError(path, ts.key("offset"), f"a rail of track {tracks[-1].name!r} lies at {y:.3f} m from the bridge centreline, outside the planes at ±{half_c:.3f} m: its wheels are on no track")
         ts.done()
+        if [t.name for t in tracks].count(tracks[-1].name) > 1:
+            raise InputError(path, ts.key("name"), f"track name {tracks[-1].name!r} is used twice")
     if not tracks:
         raise InputError(path, "tracks", "at least one track is needed")
     names = [t.name for t in tracks]
@@ -551,8 +601,10 @@ def load_scenario(path, speeds=None):
         if isinstance(raw, dict):
             rs = Section(raw, path, "speeds")
             lo, hi, st = rs.q("from", "speed", positive=True), rs.q("to", "speed", positive=True), rs.q("step", "speed", positive=True)
-            unit = rs.text("unit", default="m/s")
+            unit = check_unit(rs.text("unit", default="m/s"), "speed", rs.where("unit"))
             rs.done()
+            if hi < lo:
+                raise InputError(path, "speeds.to", "must not be below speeds.from")
             import numpy as np
             speed_values = list(np.arange(lo, hi + st * 1e-6, st))
             from .units import to_unit
@@ -567,6 +619,8 @@ def load_scenario(path, speeds=None):
         ics.append(InitialCondition(ic.text("name"), ic.q("bounce", "length", default=0.0),
                                     ic.q("pitch", "angle", default=0.0), ic.q("roll", "angle", default=0.0)))
         ic.done()
+        if [c.name for c in ics].count(ics[-1].name) > 1:
+            raise InputError(path, ic.key("name"), f"initial condition name {ics[-1].name!r} is used twice")
     if not ics:
         ics = [InitialCondition("none")]
     ds = s.sub("damping", default={})
@@ -584,9 +638,9 @@ def load_scenario(path, speeds=None):
     solver = SolverSpec(coupling=ss.choice("coupling", ("partitioned", "monolithic"), default="partitioned"),
                         integrator=ss.choice("integrator", ("newmark", "central_difference"), default="newmark"),
                         condense=ss.choice("condense", ("none", "vertical"), default="none"),
-                        modes_kept=int(ss.number("modes_kept", default=12, positive=True)),
+                        modes_kept=ss.number("modes_kept", default=12, positive=True, integer=True),
                         extra_time=ss.q("extra_time", "time", default=0.0, nonnegative=True),
-                        steps_per_mode=int(ss.number("steps_per_mode", default=20, positive=True)))
+                        steps_per_mode=ss.number("steps_per_mode", default=20, positive=True, integer=True))
     dt = ss.raw("dt", "auto")
     if dt != "auto":
         solver.dt = quantity(dt, "time", ss.where("dt"), positive=True)
@@ -598,9 +652,9 @@ def load_scenario(path, speeds=None):
         if v not in ("all", "report") and not isinstance(v, list):
             raise InputError(path, os_.key(k), "expected 'all', 'report' or a list of ids")
         setattr(outputs, k, v if isinstance(v, str) else [str(x) for x in v])
-    outputs.history = bool(os_.raw("history", True))
+    outputs.history = os_.flag("history", True)
     outputs.history_format = os_.choice("history_format", ("npz", "csv"), default="npz")
-    outputs.vehicle_history = bool(os_.raw("vehicle_history", True))
+    outputs.vehicle_history = os_.flag("vehicle_history", True)
     us = os_.sub("units", default={})
     units = dict(DEFAULT_UNITS)
     for k in list(us.data):

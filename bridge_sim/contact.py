@@ -14,6 +14,7 @@ weights are zero: the wheel runs on rigid ground.
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 
 @dataclass
@@ -46,47 +47,104 @@ class WheelLayout:
                            [self.vehicle_ids[v] for v in vehicles])
 
 
+@njit(cache=True)
+def _weights(x, deck_x, lam, idx, w):
+    """Eqs. (7)–(12) weights: x (S, n_w) -> idx, w (S, n_w, 4) (compiled: this is the hot path)."""
+    S, nw = x.shape
+    nd = deck_x.size
+    for s in range(S):
+        for i in range(nw):
+            xi = x[s, i]
+            k = np.searchsorted(deck_x, xi, side="right") - 1
+            k = min(max(k, 0), nd - 2)
+            idx[s, i, 0] = k
+            idx[s, i, 1] = k + 1
+            idx[s, i, 2] = k + nd
+            idx[s, i, 3] = k + nd + 1
+            if xi < deck_x[0] or xi > deck_x[nd - 1]:
+                w[s, i, :] = 0.0                        # off the span: rigid ground
+                continue
+            alpha = (xi - deck_x[k]) / (deck_x[k + 1] - deck_x[k])
+            beta = 1.0 - alpha
+            lf = lam[i]
+            ln = 1.0 - lf
+            w[s, i, 0] = beta * ln                       # near plane, joint k
+            w[s, i, 1] = alpha * ln                      # near plane, joint k+1
+            w[s, i, 2] = beta * lf                       # far plane, joint k'
+            w[s, i, 3] = alpha * lf                      # far plane, joint k'+1
+
+
+@njit(cache=True)
+def _at_wheels(deck_values, idx, w, out):
+    S, nw, _ = idx.shape
+    for s in range(S):
+        for i in range(nw):
+            acc = 0.0
+            for c in range(4):
+                acc += w[s, i, c] * deck_values[s, idx[s, i, c]]
+            out[s, i] = acc
+
+
+@njit(cache=True)
+def _to_deck(forces, idx, w, out):
+    S, nw, _ = idx.shape
+    out[:] = 0.0
+    for s in range(S):
+        for i in range(nw):
+            f = forces[s, i]
+            for c in range(4):
+                out[s, idx[s, i, c]] += w[s, i, c] * f
+
+
+@njit(cache=True)
+def _lumped_mass(idx, w, mass, out):
+    """Md[s] = Σ_i m_i w_i w_iᵀ over the deck joints (the unsprung masses riding the deck)."""
+    S, nw, _ = idx.shape
+    out[:] = 0.0
+    for s in range(S):
+        for i in range(nw):
+            m = mass[i]
+            for a in range(4):
+                wa = w[s, i, a] * m
+                if wa == 0.0:
+                    continue
+                for b in range(4):
+                    out[s, idx[s, i, a], idx[s, i, b]] += wa * w[s, i, b]
+
+
 class ContactMap:
     """Interpolation weights of wheels onto the deck joints of both planes."""
 
     def __init__(self, deck_x, plane_spacing, lateral):
-        self.deck_x = np.asarray(deck_x, float)
+        self.deck_x = np.ascontiguousarray(deck_x, float)
         self.n_deck = self.deck_x.size
         self.panel = np.diff(self.deck_x)
-        lam = (np.asarray(lateral, float) + plane_spacing / 2) / plane_spacing   # λ = d1 / c, far-plane share
-        self.lam = lam
+        self.lam = np.ascontiguousarray((np.asarray(lateral, float) + plane_spacing / 2) / plane_spacing)  # λ = d1 / c
 
     def weights(self, x):
-        """Deck indices (…, n_w, 4) into [near deck…, far deck…] and weights (…, n_w, 4) for wheel x (…, n_w)."""
-        k = np.searchsorted(self.deck_x, x, side="right") - 1
-        np.clip(k, 0, self.n_deck - 2, out=k)
-        on = (x >= self.deck_x[0]) & (x <= self.deck_x[-1])
-        alpha = (x - self.deck_x[k]) / self.panel[k] * on
-        lam = self.lam * on
-        lbar = on - lam
-        idx = np.empty(x.shape + (4,), np.intp)
-        idx[..., 0] = k
-        idx[..., 1] = k + 1
-        idx[..., 2] = k + self.n_deck
-        idx[..., 3] = k + self.n_deck + 1
+        """Deck indices (S, n_w, 4) into [near deck…, far deck…] and weights (S, n_w, 4) for wheel x (S, n_w)."""
+        x = np.ascontiguousarray(x, float)
+        idx = np.empty(x.shape + (4,), np.int64)
         w = np.empty(x.shape + (4,))
-        w[..., 1] = alpha * lbar
-        w[..., 0] = lbar - w[..., 1]          # β λ̄
-        w[..., 3] = alpha * lam
-        w[..., 2] = lam - w[..., 3]           # β λ
+        _weights(x, self.deck_x, self.lam, idx, w)
         return idx, w
 
     @staticmethod
     def at_wheels(deck_values, idx, w):
         """Eqs. (7)–(10): wheel values (S, n_w) from deck joint values (S, 2 n_deck)."""
-        S = deck_values.shape[0]
-        rows = np.arange(S)[:, None, None]
-        return np.einsum("swc,swc->sw", deck_values[rows, idx], w)
+        out = np.empty(idx.shape[:2])
+        _at_wheels(np.ascontiguousarray(deck_values), idx, w, out)
+        return out
 
     def to_deck(self, forces, idx, w):
         """Eqs. (11)–(12): joint loads (S, 2 n_deck) from wheel forces (S, n_w)."""
-        S = forces.shape[0]
-        n2 = 2 * self.n_deck
-        flat = (idx + (np.arange(S) * n2)[:, None, None]).ravel()
-        vals = (w * forces[..., None]).ravel()
-        return np.bincount(flat, vals, minlength=S * n2).reshape(S, n2)
+        out = np.empty((idx.shape[0], 2 * self.n_deck))
+        _to_deck(np.ascontiguousarray(np.broadcast_to(forces, idx.shape[:2])), idx, w, out)
+        return out
+
+    def lumped_mass(self, idx, w, mass):
+        """Deck-joint mass matrix (S, 2 n_deck, 2 n_deck) of point masses at the wheels."""
+        m = 2 * self.n_deck
+        out = np.empty((idx.shape[0], m, m))
+        _lumped_mass(idx, w, np.ascontiguousarray(mass, float), out)
+        return out

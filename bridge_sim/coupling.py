@@ -14,7 +14,7 @@ from . import integrators
 from .bridge import BridgeModel
 from .contact import ContactMap
 from .errors import InputError, SimulationError
-from .vehicles import G_ACC, VehicleComponent, build_fleet, entered
+from .vehicles import G_ACC, VehicleComponent, build_fleet, entry_steps
 
 
 class BridgeComponent:
@@ -47,12 +47,7 @@ class BridgeComponent:
         if self.unsprung is None:
             return None
         idx, w = self.weights(n)
-        S, nw = w.shape[:2]
-        m = 2 * self.model.n_deck
-        # Wd[s, i, :] = the four interpolation weights of wheel i (eq. 7) scattered over the deck joints
-        flat = (np.arange(S * nw)[:, None] * m + idx.reshape(S * nw, 4)).ravel()
-        Wd = np.bincount(flat, w.ravel(), minlength=S * nw * m).reshape(S, nw, m)
-        return np.einsum("swi,swj->sij", Wd * self.unsprung[:, None], Wd)
+        return self.contact.lumped_mass(idx, w, self.unsprung)
 
     def positions(self, n):
         return self.layout.positions(n * self.dt, self.speeds)
@@ -73,8 +68,10 @@ class BridgeComponent:
         """Eqs. (7)–(8): displacement, velocity and acceleration under every wheel at step n."""
         idx, w = self.weights(self.step_index)
         d, v, a = self.integ.kinematics(self.state)
-        deck = np.stack([d, v, a]) @ self.model.Jdeck.T          # (3, S, 2 n_deck)
-        return tuple(self.contact.at_wheels(deck[i], idx, w) for i in range(3))
+        S = d.shape[0]
+        deck = (np.concatenate([d, v, a]) @ self.model.Jdeck.T)   # (3 S, 2 n_deck)
+        both = self.contact.at_wheels(deck, np.concatenate([idx, idx, idx]), np.concatenate([w, w, w]))
+        return both[:S], both[S:2 * S], both[2 * S:]
 
     def step(self, forces):
         """Advance n -> n+1. Newmark takes the forces at n+1, central difference those at n."""
@@ -273,12 +270,11 @@ def run_monolithic(case, scenario, ic, recorder, progress=None):
     a = np.linalg.solve(M, F - C @ v - K @ x)
     if explicit:
         v = v - 0.5 * dt * a                                   # v holds v_{n-1/2}
-    done = np.zeros(V, bool)
+    entry = entry_steps(layout, case.speeds, dt, case.entry_x)[0]             # same rule as partitioned
     for step in range(n_max + 1):
         v_now = v + 0.5 * dt * a if explicit else v
-        new = entered(layout, case.speeds, step * dt, case.entry_x)[0] & ~done   # same rule as partitioned
+        new = entry == step
         if new.any():
-            done |= new
             if ic_vec.any():
                 for j in np.nonzero(new)[0]:
                     x[n + 3 * j:n + 3 * j + 3] += np.where(fleet.active[j], ic_vec, 0.0)

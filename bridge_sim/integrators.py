@@ -6,14 +6,47 @@ Matrices may be (n, n) with states (S, n), or a stack (V, k, k) with states (S, 
 * Central difference, the report's (§6): explicit, 2nd order, stable for dt < 2/ω_max.
 """
 import numpy as np
+from numba import njit
 
 
 def matvec(A, x):
+    """A x for a matrix (n, n) and states (S, n), or a stack (S, m, m) and (S, m)."""
+    if A.ndim == 2:
+        return x @ A.T
     return np.matmul(A, x[..., None])[..., 0]
 
 
 def _inv(A):
     return np.linalg.inv(A)
+
+
+@njit(cache=True)
+def solve_small(A, b):
+    """Batched Gaussian elimination with partial pivoting for small systems: A (S, m, m), b (S, m)."""
+    S, m, _ = A.shape
+    x = np.empty((S, m))
+    for s in range(S):
+        M = A[s].copy()
+        r = b[s].copy()
+        for k in range(m):
+            p = k + np.argmax(np.abs(M[k:, k]))
+            if p != k:
+                for j in range(m):
+                    M[k, j], M[p, j] = M[p, j], M[k, j]
+                r[k], r[p] = r[p], r[k]
+            inv = 1.0 / M[k, k]
+            for i in range(k + 1, m):
+                f = M[i, k] * inv
+                if f != 0.0:
+                    for j in range(k, m):
+                        M[i, j] -= f * M[k, j]
+                    r[i] -= f * r[k]
+        for i in range(m - 1, -1, -1):
+            acc = r[i]
+            for j in range(i + 1, m):
+                acc -= M[i, j] * x[s, j]
+            x[s, i] = acc / M[i, i]
+    return x
 
 
 class LowRankMass:
@@ -32,7 +65,7 @@ class LowRankMass:
         y = r @ self.A0inv.T
         if Md is None:
             return y
-        z = np.linalg.solve(self.eye + self.Q @ Md, (y @ self.J.T)[..., None])[..., 0]
+        z = solve_small(self.eye + self.Q @ Md, y @ self.J.T)
         return y - matvec(Md, z) @ self.P.T
 
 

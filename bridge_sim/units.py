@@ -64,10 +64,14 @@ def quantity(value, dimension, where=(None, None), positive=False, nonnegative=F
     elif isinstance(value, str):
         try:
             q = _parse(value)
+        except pint.UndefinedUnitError as e:
+            unknown = ", ".join(repr(u) for u in e.unit_names)
+            raise InputError(file, key, f"cannot read {value!r} as a {dimension}: {unknown} is not a known unit") from None
         except Exception:
             raise InputError(file, key, f"cannot read {value!r} as a {dimension}") from None
-        if not isinstance(q, ureg.Quantity):
-            number = float(q)
+        # pint reads "25" as a dimensionless Quantity, so test for "no unit" rather than the type.
+        if not isinstance(q, ureg.Quantity) or q.unitless:
+            number = float(q.magnitude if isinstance(q, ureg.Quantity) else q)
             if si:
                 raise InputError(file, key, f"{value!r} has no unit; write a {dimension} such as '1 {si}' or a plain SI number")
         else:

@@ -130,11 +130,21 @@ def build_fleet(scenario):
     return fleet, layout
 
 
-def entered(layout, speeds, t, entry_x):
-    """(S, V) bool: has each vehicle's first axle reached the span at time t?"""
-    front = layout.vehicle_front + layout.vehicle_direction * np.asarray(speeds, float)[:, None] * t
+def entry_steps(layout, speeds, dt, entry_x):
+    """(S, V) int: the first step at which each vehicle's first axle is on the span (§5: initial
+    conditions are applied then). A vehicle already on the span at t = 0 enters at step 0."""
     x_in = np.where(layout.vehicle_direction > 0, entry_x[0], entry_x[1])
-    return layout.vehicle_direction * (front - x_in) >= -1e-12
+    distance = layout.vehicle_direction * (x_in - layout.vehicle_front)            # still to travel
+    steps = np.ceil(distance[None, :] / (np.asarray(speeds, float)[:, None] * dt) - 1e-9)
+    return np.maximum(steps, 0).astype(np.int64)
+
+
+def _block_diag(stack):
+    V, k, _ = stack.shape
+    out = np.zeros((V * k, V * k))
+    for v in range(V):
+        out[v * k:(v + 1) * k, v * k:(v + 1) * k] = stack[v]
+    return out
 
 
 class VehicleComponent:
@@ -149,7 +159,8 @@ class VehicleComponent:
         self.speeds = np.asarray(speeds, float)
         S, V = self.speeds.size, len(fleet.ids)
         self.S, self.V = S, V
-        self.integ = integrators.make(scheme, fleet.M, fleet.C, fleet.K, dt)
+        # Block-diagonal (3V × 3V) matrices, states (S, 3V): plain 2-D algebra on the hot path.
+        self.integ = integrators.make(scheme, _block_diag(fleet.M), _block_diag(fleet.C), _block_diag(fleet.K), dt)
         nw = fleet.vehicle.size
         E = np.zeros((V, nw))
         E[fleet.vehicle, np.arange(nw)] = 1.0
@@ -161,6 +172,7 @@ class VehicleComponent:
         self.ic = np.array([ic.bounce, ic.pitch, ic.roll]) if ic is not None else np.zeros(3)
         self.entry_x = entry_x             # (x at span start for forward, x at span end for reverse)
         self.entered = np.zeros((S, V), bool)
+        self.entry_step = entry_steps(layout, self.speeds, dt, entry_x)
         self.tensile_steps = np.zeros((S, nw), np.int64)
         self.step_index = 0
         self.state = None
@@ -169,34 +181,35 @@ class VehicleComponent:
 
     # --- helpers
     def _body_force(self, w, wd):
-        return (w @ self.Bk + wd @ self.Bc).reshape(self.S, self.V, 3)
+        return w @ self.Bk + wd @ self.Bc
 
     def _wheel_motion(self):
         d, v, _ = self.integ.kinematics(self.state)
-        return d.reshape(self.S, -1) @ self.Gbig.T, v.reshape(self.S, -1) @ self.Gbig.T
+        return d @ self.Gbig.T, v @ self.Gbig.T
 
     def start(self, kinematics):
         w, wd, _ = kinematics
-        zero = np.zeros((self.S, self.V, 3))
+        zero = np.zeros((self.S, 3 * self.V))
         self.state = self.integ.start(zero, zero, self._body_force(w, wd))
 
-    def _apply_entries(self, t, w, wd):
+    def _apply_entries(self, n, w, wd):
         """Initial bounce, pitch and roll are imposed when a vehicle's first axle enters the span (§5)."""
-        new = entered(self.layout, self.speeds, t, self.entry_x) & ~self.entered
+        new = self.entry_step == n
         if not new.any():
             return
         self.entered |= new
         if not self.ic.any():
             return
-        mask = new[..., None] & self.fleet.active[None]
-        self.state[0] = np.where(mask, self.state[0] + self.ic, self.state[0])
+        mask = (new[..., None] & self.fleet.active[None]).reshape(self.S, -1)
+        ic = np.tile(self.ic, self.V)
+        self.state[0] = np.where(mask, self.state[0] + ic, self.state[0])
         self.integ.reset_acceleration(self.state, self._body_force(w, wd), mask)
 
     def step(self, kinematics):
         """Contact forces for the bridge step n -> n+1; advances the vehicles to n+1."""
         w, wd, wdd = kinematics
         dt = self.dt
-        self._apply_entries(self.step_index * dt, w, wd)
+        self._apply_entries(self.step_index, w, wd)
         f = self.fleet
         # Sent: eq. (5) less the unsprung inertia Mu·ẅ, which the bridge carries implicitly.
         if self.integ.explicit:
@@ -226,4 +239,4 @@ class VehicleComponent:
 
     def body_state(self):
         """(displacement, velocity, acceleration) of every vehicle body, each (S, V, 3)."""
-        return self.integ.kinematics(self.state)
+        return tuple(x.reshape(self.S, self.V, 3) for x in self.integ.kinematics(self.state))
