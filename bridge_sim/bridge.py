@@ -157,6 +157,11 @@ class BridgeModel:
         self.n_deck = self.deck_x.size
         self.deck_rows = np.stack([deck_k, nj + deck_k])           # (2, n_deck) rows into Jv
         self.Jdeck = np.vstack([self.Jv[deck_k], self.Jv[nj + deck_k]])   # (2 n_deck, n): near first
+        # Deck joints' vertical displacements are DOFs of the working system (vertical DOFs are
+        # always retained): the DOF of each, or -1 at a support.
+        self.deck_dofs = np.array([int(np.argmax(r)) if r.any() else -1 for r in self.Jdeck], np.int64)
+        for r, d in zip(self.Jdeck, self.deck_dofs):
+            assert d < 0 or (np.isclose(r[d], 1.0) and np.count_nonzero(r) == 1)
         self.C = self._damping(damping)
         self._modes = None
 

@@ -9,6 +9,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from . import integrators
 from .bridge import BridgeModel
@@ -34,8 +35,8 @@ class BridgeComponent:
         # implicitly, and the vehicles send the contact force less that term.
         mu = None if unsprung_mass is None else np.asarray(unsprung_mass, float)
         self.unsprung = mu if mu is not None and np.any(mu > 0) else None
-        rows = model.Jdeck if self.unsprung is not None else None
-        self.integ = integrators.make(scheme, model.M, model.C, model.K, dt, moving_mass_rows=rows)
+        dofs = model.deck_dofs if self.unsprung is not None else None
+        self.integ = integrators.make(scheme, model.M, model.C, model.K, dt, moving_dofs=dofs)
         self.step_index = 0
         zero = np.zeros((self.S, model.n))
         f0 = zero if initial_forces is None else self.loads(initial_forces, 0)
@@ -152,6 +153,21 @@ def setup(scenario, speeds=None, model=None):
 
 
 # ---------------------------------------------------------------- recording
+@njit(cache=True)
+def _envelope(values, active, mx, mn):
+    """Running max/min of each response over the steps each case is active."""
+    S, k = values.shape
+    for s in range(S):
+        if not active[s]:
+            continue
+        for i in range(k):
+            x = values[s, i]
+            if x > mx[s, i]:
+                mx[s, i] = x
+            if x < mn[s, i]:
+                mn[s, i] = x
+
+
 class Recorder:
     """Keeps the running envelopes of every member and joint, and histories of the outputs asked for."""
 
@@ -159,8 +175,6 @@ class Recorder:
         self.model, self.S = model, S
         self.member_sel, self.joint_sel = member_sel, joint_sel
         nm, nj = len(model.member_ids), len(model.joint_ids)
-        self.env = {k: np.full((S, n), s * np.inf) for k, n, s in
-                    (("member_max", nm, -1), ("member_min", nm, 1), ("joint_max", nj, -1), ("joint_min", nj, 1))}
         self.history = history
         n_rec = n_max + 1 if history else 0
         self.t = np.zeros(n_rec)
@@ -173,17 +187,18 @@ class Recorder:
             self.contact = np.zeros((n_rec, S, nw), np.float32)
         # Responses as linear maps of the DOF vector, computed once.
         self.out_rows = np.vstack([-model.Jv, model.R])          # deflection (down +), member force
+        self.out_rows_T = np.ascontiguousarray(self.out_rows.T)
         self.nj = nj
+        # one (S, nj + nm) envelope pair; the per-kind views below share its memory
+        self.env_max = np.full((S, nj + nm), -np.inf)
+        self.env_min = np.full((S, nj + nm), np.inf)
+        self.env = {"joint_max": self.env_max[:, :nj], "joint_min": self.env_min[:, :nj],
+                    "member_max": self.env_max[:, nj:], "member_min": self.env_min[:, nj:]}
 
     def record(self, n, t, D, active, body=None, contact=None):
-        out = D @ self.out_rows.T
+        out = D @ self.out_rows_T
+        _envelope(out, active, self.env_max, self.env_min)
         defl, force = out[:, :self.nj], out[:, self.nj:]
-        a = active[:, None]
-        e = self.env
-        np.maximum(e["member_max"], np.where(a, force, -np.inf), out=e["member_max"])
-        np.minimum(e["member_min"], np.where(a, force, np.inf), out=e["member_min"])
-        np.maximum(e["joint_max"], np.where(a, defl, -np.inf), out=e["joint_max"])
-        np.minimum(e["joint_min"], np.where(a, defl, np.inf), out=e["joint_min"])
         if self.history:
             self.t[n] = t
             self.joint[n] = defl[:, self.joint_sel]
