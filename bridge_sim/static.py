@@ -37,9 +37,12 @@ def static_pass(model, fleet, layout, travel, ds=None):
     # every position where some wheel stands on some deck joint
     crit = (layout.direction[:, None] * (model.deck_x[None, :] - layout.x_start[:, None])).ravel()
     s = np.unique(np.concatenate([grid, crit[(crit >= 0) & (crit <= travel)]]))
-    x = layout.x_start[None, :] + layout.direction[None, :] * s[:, None]          # (n_s, n_w)
-    idx, w = contact.weights(x)
-    loads = contact.to_deck(np.broadcast_to(fleet.static_force, x.shape), idx, w)   # (n_s, 2 n_deck)
     infl_j, infl_m = influence(model)
+    loads = np.empty((s.size, 2 * model.n_deck))
+    chunk = max(1, 2_000_000 // max(1, layout.n_wheels))          # bounded memory for long trains
+    for i in range(0, s.size, chunk):
+        x = layout.x_start[None, :] + layout.direction[None, :] * s[i:i + chunk, None]   # (n, n_w)
+        idx, w = contact.weights(x)
+        loads[i:i + chunk] = contact.to_deck(np.broadcast_to(fleet.static_force, x.shape), idx, w)
     joint, member = loads @ infl_j, loads @ infl_m
     return StaticPass(s, joint, member, joint.max(0), joint.min(0), member.max(0), member.min(0))
