@@ -95,6 +95,7 @@ def simulate(scenario, speeds=None, labels=None, ic=None, model=None, progress=N
                 ns = int(b.n_steps[s]) + 1
                 hist = {"t": rec.t[:ns].copy(), "joint_deflection": rec.joint[:ns, s].copy(),
                         "member_force": rec.member[:ns, s].copy(),
+                        "member_stress": rec.member[:ns, s] / model.stress_divisor[msel],
                         "joint_ids": [model.joint_ids[j] for j in jsel], "member_ids": [model.member_ids[m] for m in msel],
                         "static_s": st.s, "static_joint": st.joint[:, jsel], "static_member": st.member[:, msel]}
                 if rec.vehicle_history:

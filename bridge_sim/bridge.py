@@ -162,8 +162,8 @@ class BridgeModel:
         self.deck_dofs = np.array([int(np.argmax(r)) if r.any() else -1 for r in self.Jdeck], np.int64)
         for r, d in zip(self.Jdeck, self.deck_dofs):
             assert d < 0 or (np.isclose(r[d], 1.0) and np.count_nonzero(r) == 1)
-        self.C = self._damping(damping)
         self._modes = None
+        self.C = self._damping(damping)
 
     # ------------------------------------------------------------------
     def _check_supported(self, K, spec):
@@ -197,7 +197,7 @@ class BridgeModel:
     def _damping(self, damping):
         if damping is None or damping.model == "none":
             return np.zeros_like(self.K)
-        f = self.modes(max(2, 2)).frequencies
+        f = self.modes().frequencies
         w1 = 2 * np.pi * f[0]
         if damping.model == "proportional":
             # Eq. (1): C = a ω1 M. With a = 2ζ1 this gives modal damping ratio ζ1 in the first mode.

@@ -121,6 +121,7 @@ def write_history(out_dir, result, units, fmt="npz"):
     if fmt == "npz":
         path = out_dir / f"history_{name}.npz"
         data = {"t_s": h["t"], "joint_deflection_m": h["joint_deflection"], "member_force_N": h["member_force"],
+                "member_stress_Pa": h["member_stress"],
                 "joint_ids": np.array(h["joint_ids"]), "member_ids": np.array(h["member_ids"]),
                 "static_travel_m": h["static_s"], "static_joint_deflection_m": h["static_joint"],
                 "static_member_force_N": h["static_member"]}
@@ -133,10 +134,12 @@ def write_history(out_dir, result, units, fmt="npz"):
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow([f"t [{units['time']}]"] + [f"joint {j} deflection [{units['deflection']}]" for j in h["joint_ids"]]
-                   + [f"member {m} force [{units['force']}]" for m in h["member_ids"]])
+                   + [f"member {m} force [{units['force']}]" for m in h["member_ids"]]
+                   + [f"member {m} stress [{units['stress']}]" for m in h["member_ids"]])
         t = to_unit(h["t"], "time", units["time"])
         jd = to_unit(h["joint_deflection"], "length", units["deflection"])
         mf = to_unit(h["member_force"], "force", units["force"])
+        ms = to_unit(h["member_stress"], "stress", units["stress"])
         for k in range(t.size):
-            w.writerow([f"{t[k]:.6g}"] + [f"{v:.6g}" for v in jd[k]] + [f"{v:.6g}" for v in mf[k]])
+            w.writerow([f"{t[k]:.6g}"] + [f"{v:.6g}" for v in jd[k]] + [f"{v:.6g}" for v in mf[k]] + [f"{v:.6g}" for v in ms[k]])
     return path
