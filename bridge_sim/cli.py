@@ -54,6 +54,22 @@ def _overrides(args):
     return o
 
 
+def _positive(value, flag):
+    """A count given on the command line (argparse has made it an int) must be above zero."""
+    if value is not None and value <= 0:
+        raise InputError(flag, flag.lstrip("-"), f"must be greater than zero, got {value}")
+    return value
+
+
+def _out_dir(path):
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputError("--out", "out", f"cannot create the output directory {str(out)!r}: {e.strerror}") from None
+    return out
+
+
 def _load(args, speeds=None):
     from .config import load_scenario
     from .sweep import apply_overrides
@@ -72,8 +88,7 @@ def cmd_run(args):
         if args.case not in names:
             raise InputError(args.scenario, "initial_conditions", f"no initial condition named {args.case!r} (have: {', '.join(names)})")
         ic = sc.initial_conditions[names.index(args.case)]
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _out_dir(args.out)
     if args.mode == "ros":
         from .ros.launcher import run_ros
         return run_ros(args.scenario, args.speed or sc.speed_labels[0], ic.name, out, composed=args.composed)
@@ -99,16 +114,21 @@ def cmd_run(args):
 def cmd_sweep(args):
     from . import analysis, arema, results
     from .bridge import BridgeModel
+    from .coupling import setup
     from .sweep import sweep
+    _positive(args.workers, "--workers")
+    _positive(args.batch, "--batch")
     sc = _load(args)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    model = BridgeModel(sc.bridge, condense=sc.solver.condense, damping=sc.damping)
+    # Input errors common to every case (dt, speeds, outputs) are refused before any case runs.
+    setup(sc, model=model)
+    analysis.selection(model, sc)
+    out = _out_dir(args.out)
     entries = sweep(sc, str(Path(args.scenario).resolve()), workers=args.workers, scheduler=args.scheduler,
                     batch_size=args.batch, overrides=_overrides(args),
                     history_dir=None if args.no_history or not sc.outputs.history else str(out),
                     history_format=args.format or sc.outputs.history_format, progress=not args.quiet)
     ok = [e["result"] for e in entries if "result" in e]
-    model = BridgeModel(sc.bridge, condense=sc.solver.condense)
     limits = arema.member_limits(model)
     girder = sc.bridge.kind == "girder"
     results.write_impact_csv(out / "impact.csv", ok, sc.outputs.units, girder, limits)
@@ -134,6 +154,7 @@ def _has_report():
 
 def cmd_modes(args):
     from .bridge import BridgeModel
+    _positive(args.count, "--count")
     sc = _load(args)
     model = BridgeModel(sc.bridge, condense=sc.solver.condense, damping=sc.damping)
     f = model.modes(args.count).frequencies

@@ -118,13 +118,15 @@ def write_history(out_dir, result, units, fmt="npz"):
         return None
     name = case_name(result.speed_label, result.initial_condition)
     out_dir = Path(out_dir)
+    girder = bool(result.member_kinds) and all(k == "girder" for k in result.member_kinds)
+    fq, fkey = ("moment", "member_moment_Nm") if girder else ("force", "member_force_N")
     if fmt == "npz":
         path = out_dir / f"history_{name}.npz"
-        data = {"t_s": h["t"], "joint_deflection_m": h["joint_deflection"], "member_force_N": h["member_force"],
+        data = {"t_s": h["t"], "joint_deflection_m": h["joint_deflection"], fkey: h["member_force"],
                 "member_stress_Pa": h["member_stress"],
                 "joint_ids": np.array(h["joint_ids"]), "member_ids": np.array(h["member_ids"]),
                 "static_travel_m": h["static_s"], "static_joint_deflection_m": h["static_joint"],
-                "static_member_force_N": h["static_member"]}
+                f"static_{fkey}": h["static_member"]}
         if "vehicle_state" in h:
             data.update({"vehicle_state_m_rad": h["vehicle_state"], "contact_force_N": h["contact_force"],
                          "vehicle_ids": np.array(h["vehicle_ids"])})
@@ -134,11 +136,11 @@ def write_history(out_dir, result, units, fmt="npz"):
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow([f"t [{units['time']}]"] + [f"joint {j} deflection [{units['deflection']}]" for j in h["joint_ids"]]
-                   + [f"member {m} force [{units['force']}]" for m in h["member_ids"]]
+                   + [f"member {m} {fq} [{units[fq]}]" for m in h["member_ids"]]
                    + [f"member {m} stress [{units['stress']}]" for m in h["member_ids"]])
         t = to_unit(h["t"], "time", units["time"])
         jd = to_unit(h["joint_deflection"], "length", units["deflection"])
-        mf = to_unit(h["member_force"], "force", units["force"])
+        mf = to_unit(h["member_force"], fq, units[fq])
         ms = to_unit(h["member_stress"], "stress", units["stress"])
         for k in range(t.size):
             w.writerow([f"{t[k]:.6g}"] + [f"{v:.6g}" for v in jd[k]] + [f"{v:.6g}" for v in mf[k]] + [f"{v:.6g}" for v in ms[k]])

@@ -69,11 +69,11 @@ def quantity(value, dimension, where=(None, None), positive=False, nonnegative=F
             raise InputError(file, key, f"cannot read {value!r} as a {dimension}: {unknown} is not a known unit") from None
         except Exception:
             raise InputError(file, key, f"cannot read {value!r} as a {dimension}") from None
-        # pint reads "25" as a dimensionless Quantity, so test for "no unit" rather than the type.
-        if not isinstance(q, ureg.Quantity) or q.unitless:
+        # pint reads "25" as a Quantity with no units at all, so test for that rather than the type.
+        if not isinstance(q, ureg.Quantity) or not q._units:
             number = float(q.magnitude if isinstance(q, ureg.Quantity) else q)
             if si:
-                raise InputError(file, key, f"{value!r} has no unit; write a {dimension} such as '1 {si}' or a plain SI number")
+                raise InputError(file, key, f"{value!r} has no unit; write a {dimension} with its unit, such as '1 {si}' (a bare number is SI only when unquoted in YAML)")
         else:
             try:
                 number = float(q.to(si).magnitude) if si else float(q.to("dimensionless").magnitude)
