@@ -53,6 +53,10 @@ class BridgeComponent:
     def positions(self, n):
         return self.layout.positions(n * self.dt, self.speeds)
 
+    def sample_positions(self):
+        """Wheel positions at which `kinematics()` samples the bridge (see there)."""
+        return self.positions(self.step_index if self.integ.explicit else self.step_index + 1)
+
     def weights(self, n):
         """Contact weights at step n; each step's are computed once (kinematics and loads share them)."""
         cache = getattr(self, "_weights", None)
@@ -66,8 +70,15 @@ class BridgeComponent:
         return -(self.contact.to_deck(forces, idx, w) @ self.model.Jdeck)
 
     def kinematics(self):
-        """Eqs. (7)–(8): displacement, velocity and acceleration under every wheel at step n."""
-        idx, w = self.weights(self.step_index)
+        """Eqs. (7)–(8): displacement, velocity and acceleration of the bridge at step n under every wheel.
+
+        With Newmark the vehicles integrate to step n+1 on a prediction from these, so they are
+        sampled where the wheels will be at n+1 (where the returned forces act): the v·dt the wheels
+        travel is then not lost and the coupling stays second order. Central difference uses the
+        forces at n, so it samples at the positions of step n.
+        """
+        n = self.step_index if self.integ.explicit else self.step_index + 1
+        idx, w = self.weights(n)
         d, v, a = self.integ.kinematics(self.state)
         S = d.shape[0]
         deck = (np.concatenate([d, v, a]) @ self.model.Jdeck.T)   # (3 S, 2 n_deck)
