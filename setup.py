@@ -17,6 +17,7 @@ for pattern, dest in [
     ('config/bridges/*.yaml', os.path.join(share, 'config', 'bridges')),
     ('config/trains/*.yaml', os.path.join(share, 'config', 'trains')),
     ('config/scenarios/*.yaml', os.path.join(share, 'config', 'scenarios')),
+    ('config/ros/*.yaml', os.path.join(share, 'config', 'ros')),
     ('launch/*.py', os.path.join(share, 'launch')),
 ]:
     files = sorted(glob(pattern))

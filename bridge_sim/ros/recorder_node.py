@@ -1,0 +1,333 @@
+"""The recorder node: writes every topic of a run to MCAP (rosbag2 layout, see mcap_io).
+
+It subscribes at start-up, so the bridge (which waits for the node ``recorder`` on
+bridge_response) and the vehicles (which wait for a vehicle_state listener) lose nothing. Messages
+are recorded as they arrive on the wire (raw CDR, cut to the message's own length). Log time is
+simulated time: the header stamp of bridge_sim messages and the value of /clock; other types use
+their header stamp too if it lies within ``stamp_tolerance`` of that simulated time, else (no
+stamp, or e.g. a wall-clock stamp) the node clock when ``use_sim_time`` is true, or the latest
+simulated time seen.
+
+Each BridgeResponse ends a step: every ``flush_every`` steps the chunk is written to the file, so
+a killed recorder leaves all steps but the one in progress readable (mcap_io.recover finishes such
+a file). The run ends at BridgeResponse step == BridgeModel.n_steps (or the parameter n_steps);
+the node then keeps recording until ``end_linger`` s pass without a message (the last vehicle
+states, envelope and diagnostics), closes the file (summary, footer, metadata.yaml) and exits.
+SIGINT/SIGTERM close the file the same way.
+"""
+import signal
+import sys
+import time
+from datetime import datetime
+
+from rclpy.clock import Clock as RosClock
+from rclpy.clock import ClockType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from ..errors import InputError
+from . import mcap_io, topics
+
+IGNORED = {"/rosout", "/parameter_events"}
+
+
+def known_topics():
+    """bridge_sim topics (relative names) -> (message class, the QoS their publishers offer)."""
+    from bridge_sim_msgs.msg import (BridgeModel, BridgeResponse, ImpactEnvelope, VehicleState,
+                                     WheelContactForces, WheelKinematics)
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rosgraph_msgs.msg import Clock
+    lock = topics.lockstep_qos
+    return {
+        topics.BRIDGE_MODEL: (BridgeModel, topics.latched_qos),
+        topics.BRIDGE_RESPONSE: (BridgeResponse, lock),
+        topics.WHEEL_KINEMATICS: (WheelKinematics, lock),
+        topics.CONTACT_FORCES: (WheelContactForces, lock),
+        topics.VEHICLE_STATE: (VehicleState, lock),
+        topics.IMPACT_ENVELOPE: (ImpactEnvelope, lock),
+        topics.DIAGNOSTICS: (DiagnosticArray, topics.diagnostics_qos),
+        topics.CLOCK: (Clock, topics.clock_qos),
+    }
+
+
+def recording_qos(offered):
+    """What the recorder requests: the offer's reliability and durability, keeping everything."""
+    return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000, reliability=offered.reliability,
+                      durability=offered.durability)
+
+
+def adapt_to_offers(profiles):
+    """rosbag2's Rosbag2QoS::adapt_request_to_offers: reliable / transient local only if every
+    publisher offers it (so the subscription matches all of them)."""
+    rel = ReliabilityPolicy.RELIABLE if profiles and all(
+        p.reliability == ReliabilityPolicy.RELIABLE for p in profiles) else ReliabilityPolicy.BEST_EFFORT
+    dur = DurabilityPolicy.TRANSIENT_LOCAL if profiles and all(
+        p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles) else DurabilityPolicy.VOLATILE
+    return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000, reliability=rel, durability=dur)
+
+
+def _declare(node, name, default, description):
+    from rcl_interfaces.msg import ParameterDescriptor
+    return node.declare_parameter(name, default, ParameterDescriptor(description=description, read_only=True)).value
+
+
+class RecorderNode(Node):
+    def __init__(self, node_name="recorder", **kwargs):
+        kwargs.setdefault("start_parameter_services", False)
+        super().__init__(node_name, **kwargs)
+        d = lambda *a: _declare(self, *a)  # noqa: E731
+        output = d("output", "", "Where to record: a bag directory (<dir>/<dir>_0.mcap + metadata.yaml) or a "
+                   "'*.mcap' file; empty: bridge_sim_<date>-<time> in the working directory.")
+        names = d("topics", Parameter.Type.STRING_ARRAY,
+                  "Topics to record, each 'name' or 'name:pkg/msg/Type' (relative names are in this node's "
+                  "namespace); empty: every bridge_sim topic, /clock and diagnostics.")
+        self.all_topics = d("all_topics", False, "Also record every other topic that appears in the graph "
+                            "(except /rosout and /parameter_events), with QoS adapted to its publishers.")
+        self.n_steps = d("n_steps", 0, "Step that ends the run (BridgeResponse.step); 0: BridgeModel.n_steps; "
+                         "-1: record until SIGINT/SIGTERM.")
+        self.end_linger = d("end_linger", 0.5, "After the final step, stop once this many wall-clock seconds "
+                            "pass without a message.")
+        self.flush_every = d("flush_every", 1, "Steps (BridgeResponse messages) per MCAP chunk: each finished "
+                             "chunk is on disk, so a crash loses at most this many steps.")
+        self.flush_period = d("flush_period", 0.5, "Also write pending messages at least this often (wall "
+                              "seconds), e.g. for topics without BridgeResponse.")
+        chunk_size = d("chunk_size", 1 << 20, "Largest MCAP chunk (bytes) before it is written anyway.")
+        fsync = d("fsync", False, "fsync every chunk (survives power loss, not only a crash; slower).")
+        overwrite = d("overwrite", False, "Replace an existing output.")
+        self.stamp_tolerance = int(1e9 * d("stamp_tolerance", 60.0, "A header stamp further than this (s) from the "
+                                           "run's simulated time (e.g. a node stamping with the wall clock) is not "
+                                           "used as log time; the recorder's simulated time is."))
+        if not output:
+            output = datetime.now().strftime("bridge_sim_%Y_%m_%d-%H_%M_%S")
+        self.output = output
+        try:
+            self.writer = mcap_io.McapWriter(output, chunk_size=chunk_size, flush_every=self.flush_every,
+                                             fsync=fsync, overwrite=overwrite)
+        except FileExistsError as e:
+            raise InputError(output, "output", f"{e}; choose another output or set overwrite:=true") from None
+        except OSError as e:
+            raise InputError(output, "output", f"cannot write: {e.strerror or e}") from None
+        self._known = known_topics()
+        self._subs = {}                  # resolved name -> (subscription, class, offered qos)
+        self._stamped = set()            # resolved names whose stamps are simulated time by contract
+        self.sim_ns = 0                  # latest simulated time seen (ns)
+        self._have_sim = False
+        self.final_step = None if self.n_steps < 0 else (self.n_steps or None)
+        self.ended = False               # final step seen
+        self.last_step = None            # of the latest BridgeResponse
+        self.done = False                # file closed
+        self.error = None
+        self._last_msg = time.monotonic()
+        self._last_flush = time.monotonic()
+        wall = RosClock(clock_type=ClockType.STEADY_TIME)
+        self._timer = self.create_timer(0.05, self._tick, clock=wall)
+        self._graph_timer = self.create_timer(0.5, self._discover, clock=wall) if self.all_topics else None
+        self._wanted = {}                # resolved name -> (name as given, class or None: type from the graph)
+        for entry in [e for e in (names or []) if e.strip()] or list(self._known):
+            self._want(entry)
+        self.resp_topic = self.resolve_topic_name(topics.BRIDGE_RESPONSE)
+        self.model_topic = self.resolve_topic_name(topics.BRIDGE_MODEL)
+        self._subscribe_known()
+        self.get_logger().info(f"recording {len(self._subs)} topics to {self.writer.path}")
+
+    # ------------------------------------------------------------ topics
+    def _want(self, entry):
+        entry = entry.strip()
+        if not entry:
+            return
+        name, _, tname = entry.partition(":")
+        cls = None
+        if tname:
+            try:
+                cls = mcap_io.message_class(tname)
+            except (LookupError, ValueError) as e:
+                raise InputError("<parameter>", "topics", f"{entry!r}: {e}") from None
+        elif name in self._known:
+            cls = self._known[name][0]
+        self._wanted[self.resolve_topic_name(name)] = (name, cls)
+
+    def _subscribe_known(self):
+        for full, (name, cls) in self._wanted.items():
+            if name in self._known and (cls is None or cls is self._known[name][0]):
+                cls, qos = self._known[name]
+                self._subscribe(full, cls, recording_qos(qos()), offered=qos())
+                if cls.__module__.startswith("bridge_sim_msgs") or name == topics.CLOCK:
+                    self._stamped.add(full)
+            elif cls is not None:
+                self._subscribe_adapted(full, cls)
+        # topics given without a known type are subscribed once a publisher shows their type
+        if any(full not in self._subs for full in self._wanted):
+            self._graph_timer = self._graph_timer or self.create_timer(
+                0.2, self._discover, clock=RosClock(clock_type=ClockType.STEADY_TIME))
+
+    def _subscribe(self, full, cls, qos, offered=None):
+        sub = self.create_subscription(cls, full, lambda data, t=full: self._on_message(t, data), qos, raw=True)
+        self._subs[full] = (sub, cls, offered)
+
+    def _subscribe_adapted(self, full, cls):
+        infos = self.get_publishers_info_by_topic(full)
+        if not infos:
+            return False
+        self._subscribe(full, cls, adapt_to_offers([i.qos_profile for i in infos]))
+        return True
+
+    def _discover(self):
+        for full, types in self.get_topic_names_and_types():
+            if full in self._subs or full in IGNORED or not types:
+                continue
+            if full not in self._wanted and not self.all_topics:
+                continue
+            cls = self._wanted.get(full, (None, None))[1]
+            if cls is None:
+                try:
+                    cls = mcap_io.message_class(types[0])
+                except LookupError as e:
+                    self.get_logger().warn(f"not recording {full}: {e}")
+                    self._wanted.pop(full, None)
+                    continue
+            if self._subscribe_adapted(full, cls):
+                self.get_logger().info(f"recording {full} ({types[0]})")
+
+    # ------------------------------------------------------------ messages
+    def _register(self, full, cls, offered):
+        infos = self.get_publishers_info_by_topic(full)
+        if infos:
+            profiles = [i.qos_profile for i in infos]
+            thash = str(infos[0].topic_type_hash)
+        else:
+            profiles = [offered] if offered is not None else []
+            thash = None
+        if thash is not None and not thash.startswith("RIHS"):
+            thash = None
+        self.writer.add_topic(full, cls, profiles, type_hash_=thash)
+
+    def _on_message(self, full, data):
+        if self.done:
+            return
+        _, cls, offered = self._subs[full]
+        if full not in self.writer.topics:
+            self._register(full, cls, offered)
+        t = mcap_io.stamp_ns_cdr(data, cls)
+        if full in self._stamped:                   # simulated time by contract (bridge_sim types, /clock)
+            self.sim_ns = max(self.sim_ns, t if t is not None else 0)
+            self._have_sim = True
+        elif t is not None and not (self._have_sim and abs(t - self.sim_ns) <= self.stamp_tolerance):
+            t = None
+        if t is None:
+            t = self._now_ns()
+        try:
+            self.writer.write(full, data, log_time=t)
+        except (OSError, ValueError) as e:
+            self.fail(f"cannot write to {self.writer.path}: {e}")
+            return
+        self._last_msg = time.monotonic()
+        if full == self.model_topic and self.n_steps == 0:
+            from rclpy.serialization import deserialize_message
+            self.final_step = int(deserialize_message(data, cls).n_steps)
+        elif full == self.resp_topic:
+            from rclpy.serialization import deserialize_message
+            self.last_step = int(deserialize_message(data, cls).step)
+            self.writer.end_step()
+            self._last_flush = time.monotonic()
+        if (not self.ended and self.final_step is not None and self.last_step is not None
+                and self.last_step >= self.final_step):
+            self.ended = True
+            self.get_logger().info(f"final step {self.last_step} recorded; closing after {self.end_linger:g} s of quiet")
+
+    def _now_ns(self):
+        if self.get_parameter("use_sim_time").value:
+            ns = self.get_clock().now().nanoseconds
+            if ns > 0:
+                return ns
+        return self.sim_ns
+
+    def _tick(self):
+        if self.done:
+            return
+        now = time.monotonic()
+        if self.writer.pending and now - self._last_flush >= self.flush_period:
+            self.writer.flush()
+            self._last_flush = now
+        if self.ended and now - self._last_msg >= self.end_linger:
+            self.close()
+
+    # ------------------------------------------------------------ end
+    def fail(self, text):
+        self.error = text
+        self.get_logger().error(text)
+        self.close()
+
+    def close(self):
+        """Finish the file (summary, footer, metadata.yaml). Signals are held off meanwhile, so a second
+        Ctrl-C cannot leave it half-written."""
+        if self.done:
+            return
+        self.done = True
+        held = {}
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                held[sig] = signal.signal(sig, signal.SIG_IGN)
+            except ValueError:          # not the main thread: nothing to hold off
+                pass
+        try:
+            self.writer.close()
+        finally:
+            for sig, h in held.items():
+                signal.signal(sig, h)
+        text = f"closed {self.writer.path}: {self.writer.count} messages"
+        if self.context.ok():
+            self.get_logger().info(text)
+        else:                           # after SIGINT/SIGTERM rosout is gone: plain stderr
+            print(f"[{self.get_name()}] {text}", file=sys.stderr)
+
+    def run(self, loop=None):
+        """Record until the run ends, a signal, or an error; the file is always closed."""
+        from . import lockstep
+        loop = loop or lockstep.Loop(self.context, [self])
+        try:
+            loop.spin_until(lambda: self.done)
+        finally:
+            self.close()
+        return self.error
+
+
+def _wants_help(args):
+    argv = sys.argv[1:] if args is None else list(args)
+    ros = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
+    if any(a in ("-h", "--help") for a in argv[:ros]):
+        print("usage: recorder_node --ros-args [-p output:=DIR_OR_FILE.mcap] [-p topics:=\"[a, b]\"] "
+              f"[--params-file config/ros/recorder_node.yaml] [-r __ns:=/NS]\n\n{__doc__.strip()}")
+        return True
+    return False
+
+
+def main(args=None):
+    import rclpy
+    from rclpy.exceptions import NameValidationException, ParameterException
+    if _wants_help(args):
+        return 0
+    rclpy.init(args=args)
+    node, code = None, 0
+    try:
+        node = RecorderNode()
+        code = 1 if node.run() else 0
+    except InputError as e:
+        print(f"recorder_node: error: {e}", file=sys.stderr)
+        code = 2
+    except (ParameterException, NameValidationException) as e:     # e.g. rate:=2 for a float parameter
+        print(f"recorder_node: error: <parameter>: {' '.join(str(e).split())}", file=sys.stderr)
+        code = 2
+    except KeyboardInterrupt:
+        code = 0
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    sys.exit(code)
+
+
+if __name__ == "__main__":
+    main()
