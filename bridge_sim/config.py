@@ -67,6 +67,9 @@ class Section:
         return str(value)
 
     def number(self, name, default=KeyError, positive=False, integer=False):
+        if default is None and name not in self.data:
+            self.used.add(name)
+            return None
         value = self.raw(name, default)
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise InputError(self.file, self.key(name), f"expected a number, got {value!r}")
@@ -456,8 +459,9 @@ def load_train(path):
             parsed[t] = parse_vehicle(templates[t], t)
         count = c.number("count", default=1, positive=True, integer=True)
         gap = c.q("gap_after", "length", default=None, nonnegative=True)
-        if gap is None and i < len(consist) - 1:
-            raise InputError(path, c.key("gap_after"), "missing key (distance from this vehicle's last axle to the next vehicle's first axle)")
+        if gap is None and (i < len(consist) - 1 or count > 1):
+            raise InputError(path, c.key("gap_after"), "missing key (distance from this vehicle's last axle to the next vehicle's first axle"
+                             + ("; needed between the copies of a vehicle with count > 1)" if count > 1 else ")"))
         c.done()
         for k in range(count):
             base = parsed[t]
@@ -515,7 +519,8 @@ class SolverSpec:
     integrator: str = "newmark"
     dt: float = None
     condense: str = "none"
-    modes_kept: int = 12
+    modes_kept: int = None       # None: every mode up to max_frequency
+    max_frequency: float = 50.0  # Hz
     extra_time: float = 0.0
     steps_per_mode: int = 20
 
@@ -638,7 +643,8 @@ def load_scenario(path, speeds=None):
     solver = SolverSpec(coupling=ss.choice("coupling", ("partitioned", "monolithic"), default="partitioned"),
                         integrator=ss.choice("integrator", ("newmark", "central_difference"), default="newmark"),
                         condense=ss.choice("condense", ("none", "vertical"), default="none"),
-                        modes_kept=ss.number("modes_kept", default=12, positive=True, integer=True),
+                        modes_kept=ss.number("modes_kept", default=None, positive=True, integer=True),
+                        max_frequency=ss.q("max_frequency", "frequency", default=50.0, positive=True),
                         extra_time=ss.q("extra_time", "time", default=0.0, nonnegative=True),
                         steps_per_mode=ss.number("steps_per_mode", default=20, positive=True, integer=True))
     dt = ss.raw("dt", "auto")

@@ -126,10 +126,15 @@ def vehicle_omega_max(fleet):
 
 
 def default_dt(model, solver, speed):
-    """dt from the modes kept (steps_per_mode steps per period of mode `modes_kept`) and the speed
-    (at least 40 steps per panel)."""
+    """dt from the modes kept and the speed: `steps_per_mode` steps per period of the highest mode
+    kept (mode `modes_kept`, or by default every mode up to `max_frequency`), and at least 40 steps
+    per panel crossing."""
     f = model.modes().frequencies
-    f_cut = f[min(solver.modes_kept, f.size) - 1]
+    if solver.modes_kept is not None:
+        f_cut = f[min(solver.modes_kept, f.size) - 1]
+    else:
+        kept = f[f <= solver.max_frequency]
+        f_cut = kept[-1] if kept.size else f[0]
     panel = float(np.min(np.diff(model.deck_x)))
     return min(1.0 / (solver.steps_per_mode * f_cut), panel / (40.0 * speed))
 

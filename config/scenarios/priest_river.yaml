@@ -1,0 +1,26 @@
+name: R-447 Priest River, Tables 3 and 4
+description: >
+  The R-447 demonstration on the Priest River bridge (GN No. 244): two locomotives and two cars,
+  four-axle rigid bodies (7,000 / 11,200 lbf/in per wheel) at 30-70 mph, without initial
+  conditions (Table 3) and with 0.5 in bounce and 0.04 rad roll of every vehicle on entry (Table 4).
+notes: |
+  Track on the bridge centreline. rail_spacing is the distance between the wheel contact points
+  (59 in, standard gauge), as eqs. 7-12 use the rails' distance to the trusses (d1), and the
+  vehicles' b = 29.5 in; the stringers (7 ft 6 in) only carry the rails. No bridge damping (§5).
+  The train's first axle is on the first deck joint (L0) at t = 0 and runs towards +x.
+  Partitioned coupling and Newmark average acceleration (the engine's defaults); R-447 itself
+  used central differences (§6).
+  Time step 1 ms instead of the default (20 steps per period of mode 12, here 1.82 ms): at
+  50 mph with bounce and roll the hanger's impact moves 5.09 -> 4.68 -> 4.55 -> 4.53 % for
+  dt = 1.82, 0.91, 0.46, 0.23 ms (no initial conditions: 5.65 -> 6.64 -> 6.51 -> 6.49 %); at 1 ms
+  against 0.5 ms the designated impacts at 30 and 70 mph differ by 0.37 points at most.
+bridge: priest_river
+tracks: [{name: main, offset: "0 ft", rail_spacing: "59 in"}]
+trains: [{train: priest_river_analysis, track: main}]
+speeds: ["30 mph", "40 mph", "50 mph", "60 mph", "70 mph"]
+initial_conditions:
+  - {name: none}
+  - {name: bounce_roll, bounce: "0.5 in", roll: "0.04 rad"}
+damping: {model: none}
+solver: {dt: "1 ms"}
+outputs: {members: report, joints: report, units: {stress: psi, deflection: in, force: kip, speed: mph}}
