@@ -86,6 +86,28 @@ def _at_wheels(deck_values, idx, w, out):
 
 
 @njit(cache=True)
+def _at_wheels_from_dofs(d, v, a, deck_dofs, idx, w, out):
+    """Eqs. (7)–(8) straight from the DOF states: out[0..2] = wheel displacement, velocity,
+    acceleration; deck joint j's vertical displacement is DOF deck_dofs[j] (−1: a support)."""
+    S, nw, _ = idx.shape
+    for s in range(S):
+        for i in range(nw):
+            x0 = 0.0
+            x1 = 0.0
+            x2 = 0.0
+            for c in range(4):
+                dof = deck_dofs[idx[s, i, c]]
+                if dof >= 0:
+                    wc = w[s, i, c]
+                    x0 += wc * d[s, dof]
+                    x1 += wc * v[s, dof]
+                    x2 += wc * a[s, dof]
+            out[0, s, i] = x0
+            out[1, s, i] = x1
+            out[2, s, i] = x2
+
+
+@njit(cache=True)
 def _to_deck(forces, idx, w, out):
     S, nw, _ = idx.shape
     out[:] = 0.0
@@ -135,6 +157,14 @@ class ContactMap:
         out = np.empty(idx.shape[:2])
         _at_wheels(np.ascontiguousarray(deck_values), idx, w, out)
         return out
+
+    @staticmethod
+    def kinematics_at_wheels(d, v, a, deck_dofs, idx, w):
+        """Eqs. (7)–(8): (w, ẇ, ẅ) at the wheels, each (S, n_w), from DOF states (S, n)."""
+        out = np.empty((3,) + idx.shape[:2])
+        _at_wheels_from_dofs(np.ascontiguousarray(d), np.ascontiguousarray(v), np.ascontiguousarray(a),
+                             deck_dofs, idx, w, out)
+        return out[0], out[1], out[2]
 
     def to_deck(self, forces, idx, w):
         """Eqs. (11)–(12): joint loads (S, 2 n_deck) from wheel forces (S, n_w)."""

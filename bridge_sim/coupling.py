@@ -80,10 +80,7 @@ class BridgeComponent:
         n = self.step_index if self.integ.explicit else self.step_index + 1
         idx, w = self.weights(n)
         d, v, a = self.integ.kinematics(self.state)
-        S = d.shape[0]
-        deck = (np.concatenate([d, v, a]) @ self.model.Jdeck.T)   # (3 S, 2 n_deck)
-        both = self.contact.at_wheels(deck, np.concatenate([idx, idx, idx]), np.concatenate([w, w, w]))
-        return both[:S], both[S:2 * S], both[2 * S:]
+        return self.contact.kinematics_at_wheels(d, v, a, self.model.deck_dofs, idx, w)
 
     def step(self, forces):
         """Advance n -> n+1. Newmark takes the forces at n+1, central difference those at n."""

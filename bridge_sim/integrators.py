@@ -48,40 +48,43 @@ def _solve_small(A, r, x):
 
 @njit(cache=True)
 def _woodbury_correct(y, P, Q, Md, dofs):
-    """y[s] <- y[s] − P Md[s] z, (I + Q Md[s]) z = J y[s]: the riding-mass correction, only where
-    some mass is on the deck (allocation-free: this runs every step)."""
+    """y[s] <- y[s] − P Md[s] z, (I + Q Md[s]) z = J y[s]: the riding-mass correction, over the
+    deck joints that carry mass at this step and are free (allocation-light: this runs every step)."""
     S, n = y.shape
     m = dofs.size
+    act = np.empty(m, np.int64)
     A = np.empty((m, m))
     u = np.empty(m)
     z = np.empty(m)
     w = np.empty(m)
     for s in range(S):
         Ms = Md[s]
-        active = False
+        k_act = 0
         for k in range(m):
-            if Ms[k, k] != 0.0:
-                active = True
-                break
-        if not active:
+            if Ms[k, k] != 0.0 and dofs[k] >= 0:
+                act[k_act] = k
+                k_act += 1
+        if k_act == 0:
             continue
-        for k in range(m):
-            u[k] = y[s, dofs[k]] if dofs[k] >= 0 else 0.0
-            for l in range(m):
-                acc = 1.0 if k == l else 0.0
-                for j in range(m):
-                    acc += Q[k, j] * Ms[j, l]
-                A[k, l] = acc
-        _solve_small(A, u, z)
-        for k in range(m):
+        Aa = A[:k_act, :k_act]
+        for a in range(k_act):
+            ka = act[a]
+            u[a] = y[s, dofs[ka]]
+            for b in range(k_act):
+                acc = 1.0 if a == b else 0.0
+                for c in range(k_act):
+                    acc += Q[ka, act[c]] * Ms[act[c], act[b]]
+                Aa[a, b] = acc
+        _solve_small(Aa, u[:k_act], z[:k_act])
+        for a in range(k_act):
             acc = 0.0
-            for l in range(m):
-                acc += Ms[k, l] * z[l]
-            w[k] = acc
+            for b in range(k_act):
+                acc += Ms[act[a], act[b]] * z[b]
+            w[a] = acc
         for i in range(n):
             acc = 0.0
-            for k in range(m):
-                acc += P[i, k] * w[k]
+            for a in range(k_act):
+                acc += P[i, act[a]] * w[a]
             y[s, i] -= acc
 
 
