@@ -92,6 +92,13 @@ class BridgeComponent:
     def displacement(self):
         return self.state[0]
 
+    def keep(self, mask):
+        """Go on with only the cases in `mask` (the others have finished)."""
+        self.speeds = self.speeds[mask]
+        self.S = self.speeds.size
+        self.state = [x[mask] for x in self.state]
+        self._weights = None
+
 
 # ---------------------------------------------------------------- run set-up
 @dataclass
@@ -167,18 +174,19 @@ def setup(scenario, speeds=None, model=None):
 
 # ---------------------------------------------------------------- recording
 @njit(cache=True)
-def _envelope(values, active, mx, mn):
-    """Running max/min of each response over the steps each case is active."""
+def _envelope(values, active, rows, mx, mn):
+    """Running max/min of each response over the steps each case is active (row s of values is case rows[s])."""
     S, k = values.shape
     for s in range(S):
         if not active[s]:
             continue
+        r = rows[s]
         for i in range(k):
             x = values[s, i]
-            if x > mx[s, i]:
-                mx[s, i] = x
-            if x < mn[s, i]:
-                mn[s, i] = x
+            if x > mx[r, i]:
+                mx[r, i] = x
+            if x < mn[r, i]:
+                mn[r, i] = x
 
 
 class Recorder:
@@ -208,50 +216,69 @@ class Recorder:
         self.env = {"joint_max": self.env_max[:, :nj], "joint_min": self.env_min[:, :nj],
                     "member_max": self.env_max[:, nj:], "member_min": self.env_min[:, nj:]}
 
-    def record(self, n, t, D, active, body=None, contact=None):
+    def record(self, n, t, D, active, body=None, contact=None, rows=None):
+        """Record step n of the cases `rows` (default: all), whose DOF states are D."""
         out = D @ self.out_rows_T
-        _envelope(out, active, self.env_max, self.env_min)
-        defl, force = out[:, :self.nj], out[:, self.nj:]
+        if rows is None:
+            rows = np.arange(self.S)
+        _envelope(out, active, rows, self.env_max, self.env_min)
         if self.history:
             self.t[n] = t
-            self.joint[n] = defl[:, self.joint_sel]
-            self.member[n] = force[:, self.member_sel]
+            self.joint[n, rows] = out[:, self.joint_sel]
+            self.member[n, rows] = out[:, self.nj + self.member_sel]
             if self.vehicle_history and body is not None:
-                self.body[n] = body
-                self.contact[n] = contact
+                self.body[n, rows] = body
+                self.contact[n, rows] = contact
 
 
 # ---------------------------------------------------------------- the two loops
 def run_partitioned(case, scenario, ic, recorder, progress=None):
-    """Partitioned loop: the same component code the ROS nodes run, batched over speeds."""
+    """Partitioned loop: the same component code the ROS nodes run, batched over speeds.
+
+    Cases that have finished (slower speeds take more steps) are dropped from the batch as they end.
+    """
     scheme = scenario.solver.integrator
     bridge = BridgeComponent(case.model, case.layout, scheme, case.dt, case.speeds, case.fleet.Mu)
     vehicles = VehicleComponent(case.fleet, case.layout, scheme, case.dt, case.speeds, ic, case.entry_x)
     kin = bridge.kinematics()
     vehicles.start(kin)
     n_max = int(case.n_steps.max())
-    _record(recorder, 0, case, bridge.displacement, vehicles, vehicles.contact_force)
+    rows = np.arange(case.speeds.size)                 # case index of each batch row
+    n_steps = case.n_steps
+    tensile = np.zeros_like(vehicles.tensile_steps)
+    _record(recorder, 0, case, bridge.displacement, vehicles, vehicles.contact_force, rows=rows)
     for n in range(n_max):
         forces = vehicles.step(kin)                  # vehicles -> bridge: contact forces
         bridge.step(forces)
         kin = bridge.kinematics()                    # bridge -> vehicles: wheel kinematics
-        _check_finite(bridge.displacement, n + 1, case)
-        _record(recorder, n + 1, case, bridge.displacement, vehicles, vehicles.contact_forces(kin))
+        _check_finite(bridge.displacement, n + 1, case, rows)
+        _record(recorder, n + 1, case, bridge.displacement, vehicles, vehicles.contact_forces(kin), rows=rows)
+        finished = n_steps[rows] <= n + 1
+        if finished.any() and n + 1 < n_max:
+            tensile[rows[finished]] = vehicles.tensile_steps[finished]
+            keep = ~finished
+            rows = rows[keep]
+            bridge.keep(keep)
+            vehicles.keep(keep)
+            kin = tuple(k[keep] for k in kin)
         if progress is not None and n % 2000 == 0:
             progress(n, n_max)
-    return vehicles.tensile_steps
+    tensile[rows] = vehicles.tensile_steps
+    return tensile
 
 
-def _record(recorder, n, case, D, vehicles, forces, body=None):
-    active = n <= case.n_steps
+def _record(recorder, n, case, D, vehicles, forces, body=None, rows=None):
+    r = np.arange(D.shape[0]) if rows is None else rows
+    active = n <= case.n_steps[r]
     if body is None and recorder.vehicle_history:
         body = vehicles.body_state()[0]
-    recorder.record(n, n * case.dt, D, active, body, forces)
+    recorder.record(n, n * case.dt, D, active, body, forces, rows=r)
 
 
-def _check_finite(D, n, case):
+def _check_finite(D, n, case, rows=None):
     if not np.all(np.isfinite(D)):
         bad = np.nonzero(~np.all(np.isfinite(D), axis=1))[0]
+        bad = bad if rows is None else rows[bad]
         speeds = ", ".join(f"{case.speeds[b]:.4g} m/s" for b in bad)
         raise SimulationError(f"the solution diverged (non-finite displacements) at step {n} for speed {speeds}")
 

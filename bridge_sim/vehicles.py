@@ -237,6 +237,16 @@ class VehicleComponent:
         self.tensile_steps += self.contact_force < 0
         return self.contact_force
 
+    def keep(self, mask):
+        """Go on with only the cases in `mask` (the others have finished)."""
+        self.speeds = self.speeds[mask]
+        self.S = self.speeds.size
+        self.state = [x[mask] for x in self.state]
+        for name in ("entered", "entry_step", "tensile_steps", "contact_force"):
+            setattr(self, name, getattr(self, name)[mask])
+        if self._sent is not None:
+            self._sent = self._sent[mask]
+
     def body_state(self):
         """(displacement, velocity, acceleration) of every vehicle body, each (S, V, 3)."""
         return tuple(x.reshape(self.S, self.V, 3) for x in self.integ.kinematics(self.state))

@@ -1,0 +1,65 @@
+"""Plots for the sweep report (PNG, Agg canvas; pyplot and the global backend are left alone).
+
+Small functions over plain arrays: the report module picks the data, these only draw it.
+"""
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+SIZE = (8.0, 5.0)       # inches
+DPI = 100               # -> 800 x 500 px
+MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
+STYLES = ("-", "--", "-.", ":")
+
+
+def _figure():
+    fig = Figure(figsize=SIZE, dpi=DPI)
+    FigureCanvasAgg(fig)
+    return fig, fig.add_subplot(1, 1, 1)
+
+
+def _save(fig, path):
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    return path
+
+
+def impact_vs_speed(path, speeds, series, title, speed_unit, limits=(), tests=()):
+    """Impact (%) against speed, one line per series, as R-447 Figures 6-17.
+
+    series: [(label, impacts)] with impacts aligned to speeds (NaN: no value, a gap in the line);
+    limits: [(label, percent)] drawn as horizontal lines (AREMA); tests: [(label, percent)] dashed
+    horizontal lines (field-test maxima).
+    """
+    fig, ax = _figure()
+    x = np.asarray(speeds, float)
+    for k, (label, y) in enumerate(series):
+        ax.plot(x, np.asarray(y, float), marker=MARKERS[k % len(MARKERS)], linestyle=STYLES[(k // len(MARKERS)) % len(STYLES)],
+                label=label)
+    for label, v in limits:
+        ax.axhline(v, color="tab:red", linewidth=1.5, label=label)
+    for label, v in tests:
+        ax.axhline(v, color="tab:green", linewidth=1.5, linestyle="--", label=label)
+    ax.set_xlabel(f"speed [{speed_unit}]")
+    ax.set_ylabel("impact [%]")
+    ax.set_title(title, fontsize=10)
+    ax.axhline(0.0, color="0.6", linewidth=0.6)
+    ax.grid(True, alpha=0.3)
+    if x.size:
+        pad = max(1e-9, 0.05 * (x.max() - x.min()) or 0.05 * abs(x.max()))
+        ax.set_xlim(x.min() - pad, x.max() + pad)
+    ax.legend(fontsize=8, loc="best")
+    return _save(fig, path)
+
+
+def history_vs_static(path, t, dynamic, t_static, static, title, ylabel):
+    """A response history against the static influence line of the same train, mapped to time t = s/v."""
+    fig, ax = _figure()
+    ax.plot(t_static, static, color="0.35", linewidth=1.2, linestyle="--", label="static (t = s / v)")
+    ax.plot(t, dynamic, color="tab:blue", linewidth=0.9, label="dynamic")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    return _save(fig, path)

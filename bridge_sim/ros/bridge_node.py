@@ -1,0 +1,423 @@
+"""The bridge node: owns a ``coupling.BridgeComponent`` (one speed) and drives the lockstep.
+
+Step n (docs/ros.md):
+1. publish WheelKinematics for step n (one broadcast message, every wheel);
+2. wait until the WheelContactForces of step n from every expected vehicle are in (bad ones are
+   rejected, counted in /diagnostics and never integrated);
+3. integrate n -> n+1, publish /clock and BridgeResponse for n+1.
+After the last step N it publishes WheelKinematics(N) (the vehicles publish their last state and
+exit), BridgeResponse(N) (== BridgeModel.n_steps: the end marker for the monitor and recorder),
+a final DiagnosticArray, and exits. It starts only when every expected vehicle node, the monitor
+and the recorder have matched; a vehicle that stops answering stops it within ``step_timeout``
+with an error naming the vehicle and the step (exit code 1).
+
+No physics here: the node translates messages to component calls.
+"""
+import struct
+import sys
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+
+from .. import coupling
+from ..config import load_scenario
+from ..errors import InputError, SimulationError
+from ..units import quantity
+from ..vehicles import VehicleComponent
+from . import lockstep, messages, topics
+from bridge_sim_msgs.msg import BridgeModel, BridgeResponse, VehicleState, WheelContactForces, WheelKinematics
+
+DIAG_NAME = "bridge_sim: lockstep"
+
+
+class LockstepError(RuntimeError):
+    """The lockstep cannot go on (a vehicle stopped answering, a peer is missing...)."""
+
+
+# ---------------------------------------------------------------- shared by the nodes
+def declare(node, name, default, description, dynamic=False):
+    """Declare a read-only parameter with its description; returns its value."""
+    desc = ParameterDescriptor(description=description, read_only=True, dynamic_typing=dynamic)
+    return node.declare_parameter(name, default, desc).value
+
+
+def parse_speed(value, scenario):
+    """Speed parameter: '40 mph', '17.9 m/s', a plain number (m/s), or empty for the scenario's first.
+    Returns (m/s, label)."""
+    if value is None or (isinstance(value, str) and not value.strip()):
+        return float(scenario.speeds[0]), str(scenario.speed_labels[0])
+    if isinstance(value, bool):
+        raise InputError("<parameter>", "speed", f"expected a speed, got {value!r}")
+    if isinstance(value, (int, float)):
+        return quantity(float(value), "speed", ("<parameter>", "speed"), positive=True), f"{value:g} m/s"
+    text = str(value).strip()
+    try:
+        number = float(text)
+    except ValueError:
+        return quantity(text, "speed", ("<parameter>", "speed"), positive=True), text
+    return quantity(number, "speed", ("<parameter>", "speed"), positive=True), f"{number:g} m/s"
+
+
+def find_ic(scenario, name):
+    if name is None or not str(name).strip():
+        return scenario.initial_conditions[0]
+    for ic in scenario.initial_conditions:
+        if ic.name == str(name):
+            return ic
+    raise InputError(scenario.file, "initial_conditions",
+                     f"no initial condition named {name!r} (known: {', '.join(i.name for i in scenario.initial_conditions)})")
+
+
+class Case:
+    """What every node derives identically from (scenario, speed, initial condition)."""
+
+    def __init__(self, scenario_path, speed=None, ic_name=None):
+        if not scenario_path:
+            raise InputError("<parameter>", "scenario", "no scenario file given (parameter 'scenario')")
+        self.scenario = sc = load_scenario(scenario_path)
+        self.speed, self.speed_label = parse_speed(speed, sc)
+        self.ic = find_ic(sc, ic_name)
+        self.setup = coupling.setup(sc, [self.speed])
+        self.n_steps = int(self.setup.n_steps[0])
+        fleet = self.setup.fleet
+        if np.any(np.diff(fleet.vehicle) < 0):
+            raise SimulationError("the wheels of each vehicle must be contiguous in the layout")
+        counts = messages.wheel_counts(fleet)
+        starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        self.wheels = [slice(int(s), int(s + c)) for s, c in zip(starts, counts)]   # each vehicle's wheels
+        self.vehicle_ids, self.wheel_counts = list(fleet.ids), counts
+
+    def vehicle_index(self, ref):
+        """Index of a vehicle given by id or by index (as a string or int)."""
+        ref = str(ref).strip()
+        if ref in self.vehicle_ids:
+            return self.vehicle_ids.index(ref)
+        if ref.lstrip("-").isdigit() and 0 <= int(ref) < len(self.vehicle_ids):
+            return int(ref)
+        raise InputError(self.scenario.file, "vehicles",
+                         f"no vehicle {ref!r} in this scenario (vehicles: {', '.join(self.vehicle_ids)})")
+
+    def vehicle_component(self, indices):
+        s = self.setup
+        return VehicleComponent(s.fleet.subset(indices), s.layout.subset(indices), self.scenario.solver.integrator,
+                                s.dt, s.speeds, self.ic, s.entry_x)
+
+
+def vehicle_node_name(index):
+    return f"vehicle_{index}"
+
+
+# ---------------------------------------------------------------- the node
+class BridgeNode(Node):
+    def __init__(self, node_name="bridge", **kwargs):
+        kwargs.setdefault("start_parameter_services", False)
+        super().__init__(node_name, **kwargs)
+        p = {}
+        p["scenario"] = declare(self, "scenario", "", "Scenario YAML file (bridge, trains, speeds, solver).")
+        p["speed"] = declare(self, "speed", "", "Train speed: a string with units ('40 mph') or a number in m/s; "
+                             "empty: the scenario's first speed.", dynamic=True)
+        p["initial_condition"] = declare(self, "initial_condition", "",
+                                         "Name of the scenario's initial condition; empty: its first.")
+        p["expected_vehicles"] = declare(self, "expected_vehicles", Parameter.Type.STRING_ARRAY,
+                                         "Vehicles (ids or indices) that run as vehicle nodes; 'all' (default) or "
+                                         "'none'. The others are integrated inside this node (same component code).")
+        p["wait_for_monitor"] = declare(self, "wait_for_monitor", True, "Do not start before the monitor node matched.")
+        p["wait_for_recorder"] = declare(self, "wait_for_recorder", True, "Do not start before the recorder node matched.")
+        p["monitor_node"] = declare(self, "monitor_node", "monitor", "Name of the monitor node (in this namespace).")
+        p["recorder_node"] = declare(self, "recorder_node", "recorder", "Name of the recorder node (in this namespace).")
+        p["wait_for_nodes"] = declare(self, "wait_for_nodes", Parameter.Type.STRING_ARRAY,
+                                      "Further nodes (names in this namespace) that must subscribe to "
+                                      "bridge_response before the run starts.")
+        p["match_timeout"] = declare(self, "match_timeout", 30.0, "Seconds (wall clock) to wait for every peer to match.")
+        p["step_timeout"] = declare(self, "step_timeout", 5.0,
+                                    "Seconds (wall clock) to wait for every vehicle's forces of one step.")
+        p["clock_topic"] = declare(self, "clock_topic", topics.CLOCK,
+                                   "Topic of the simulated clock (rosgraph_msgs/Clock); remappable too.")
+        p["publish_clock"] = declare(self, "publish_clock", True, "Publish the simulated time on clock_topic.")
+        p["diagnostics_period"] = declare(self, "diagnostics_period", 1000,
+                                          "Publish lockstep diagnostics every this many steps (and on every rejection).")
+        self.params = p
+        self.case = case = Case(p["scenario"], p["speed"], p["initial_condition"])
+        s = case.setup
+        V = len(case.vehicle_ids)
+        exp = p["expected_vehicles"] or ["all"]
+        if [e.strip().lower() for e in exp] == ["all"]:
+            remote = list(range(V))
+        elif [e.strip().lower() for e in exp] in (["none"], [""]):
+            remote = []
+        else:
+            remote = sorted({case.vehicle_index(e) for e in exp})
+        self.remote = remote
+        self.local = [v for v in range(V) if v not in remote]
+        sc = case.scenario
+        self.component = coupling.BridgeComponent(s.model, s.layout, sc.solver.integrator, s.dt, s.speeds, s.fleet.Mu)
+        self.local_vehicles = case.vehicle_component(self.local) if self.local else None
+        self.dt, self.N = s.dt, case.n_steps
+
+        qos = topics.lockstep_qos()
+        self.pub_kin = self.create_publisher(WheelKinematics, topics.WHEEL_KINEMATICS, qos)
+        self.pub_resp = self.create_publisher(BridgeResponse, topics.BRIDGE_RESPONSE, qos)
+        self.pub_model = self.create_publisher(BridgeModel, topics.BRIDGE_MODEL, topics.latched_qos())
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, topics.diagnostics_qos())
+        self.pub_clock = (self.create_publisher(Clock, p["clock_topic"], topics.clock_qos())
+                          if p["publish_clock"] else None)
+        self.pub_state = (self.create_publisher(VehicleState, topics.VEHICLE_STATE, qos) if self.local else None)
+        self.sub_forces = self.create_subscription(WheelContactForces, topics.CONTACT_FORCES, self._on_forces, qos,
+                                                   raw=True)
+        raw = lockstep.raw_publisher_fn
+        self._publish_kin, self._publish_resp = raw(self.pub_kin), raw(self.pub_resp)
+        self._publish_clock = raw(self.pub_clock) if self.pub_clock else None
+        self._publish_state = raw(self.pub_state) if self.pub_state else None
+
+        self.kin_out = messages.KinematicsOut(case.vehicle_ids, case.wheel_counts, s.dt)
+        self.forces_in = messages.ForcesIn(case.vehicle_ids, case.wheel_counts, s.dt)
+        self.resp_out = messages.ResponseOut(s.model, s.dt)
+        self.clock_out = messages.ClockOut(s.dt)
+        self.forces = np.zeros((1, s.layout.n_wheels))
+        self.got = np.zeros(V, bool)
+        self.rejected = {k: 0 for k in messages.REJECT_KINDS}
+        self.last_rejection = ""
+        self.step = 0
+        self.deadline = None
+        self.done = False
+        self.error = None
+        self.tensile = np.zeros(V, np.int64)
+        if self.local:
+            fl = s.fleet
+            self.local_wheels = np.concatenate([np.arange(case.wheels[v].start, case.wheels[v].stop) for v in self.local])
+            self.local_state = [messages.StateOut(case.vehicle_ids[v], messages.vehicle_dofs(fl, v),
+                                                  case.wheel_counts[v], s.dt) for v in self.local]
+        self.model_msg = messages.bridge_model_msg(s.model, s.fleet, s.dt, self.N)
+        messages.set_stamp(self.model_msg.header, 0, s.dt)
+        self.pub_model.publish(self.model_msg)
+
+    # ------------------------------------------------------------ graph
+    def needs(self):
+        """Graph conditions for the start: vehicle nodes, monitor, recorder, further listeners."""
+        ns = self.get_namespace()
+        vehicles = {lockstep.fq_name(ns, vehicle_node_name(v)): f"vehicle {self.case.vehicle_ids[v]} (index {v})"
+                    for v in self.remote}
+        listeners = {}
+        p = self.params
+        if p["wait_for_monitor"]:
+            listeners[lockstep.fq_name(ns, p["monitor_node"])] = "the monitor"
+        if p["wait_for_recorder"]:
+            listeners[lockstep.fq_name(ns, p["recorder_node"])] = "the recorder"
+        for extra in p["wait_for_nodes"] or []:
+            if extra.strip():
+                listeners[lockstep.fq_name(ns, extra.strip())] = f"node {extra.strip()}"
+        return [lockstep.Need(self, self.pub_kin, "subscribers", vehicles, what="vehicle subscriptions"),
+                lockstep.Need(self, self.sub_forces, "publishers", vehicles, what="vehicle publishers"),
+                lockstep.Need(self, self.pub_resp, "subscribers", listeners, what="response subscriptions")]
+
+    # ------------------------------------------------------------ lockstep
+    def begin(self):
+        """Publish step 0 and ask the vehicles for its forces."""
+        self._publish_response(0)
+        self._diagnostics(DiagnosticStatus.OK, "started")
+        # The vehicles may still be waiting for their state listeners before step 0.
+        self._request(0, self.params["step_timeout"] + self.params["match_timeout"])
+        if self.got.all():            # nothing to wait for (every vehicle is inside this node)
+            self._advance()
+
+    def _request(self, n, timeout):
+        kin = self.component.kinematics()
+        w, wd, wdd = kin
+        self.step = n
+        self.got[:] = False
+        self.forces[:] = 0.0
+        pos = self.component.positions(n)[0]
+        self._publish_kin(self.kin_out.fill(n, pos, w[0], wd[0], wdd[0]))
+        if self.local:
+            self._step_local(n, kin, pos)
+        self.deadline = time.monotonic() + timeout
+
+    def _step_local(self, n, kin, pos):
+        lv, idx = self.local_vehicles, self.local_wheels
+        k = tuple(a[:, idx] for a in kin)
+        if n == 0:
+            lv.start(k)
+            cf = lv.contact_force[0]
+        else:
+            cf = lv.contact_forces(k)[0]
+        d, v, a = lv.body_state()
+        off = 0
+        for j, (veh, out) in enumerate(zip(self.local, self.local_state)):
+            nw = self.case.wheel_counts[veh]
+            self._publish_state(out.fill(n, d[0, j], v[0, j], a[0, j], cf[off:off + nw], pos[self.case.wheels[veh]]))
+            off += nw
+        if n < self.N:
+            self.forces[0, idx] = lv.step(k)[0]
+            self.got[self.local] = True
+
+    def _on_forces(self, buf):
+        if self.done:
+            return
+        try:
+            msg = self.forces_in.read(buf)
+        except (ValueError, struct.error) as e:
+            self._reject(f"{messages.WRONG_SIZE}: malformed WheelContactForces ({e})")
+            return
+        if self.deadline is None:
+            self._reject(f"{messages.WRONG_STEP}: forces for step {msg.step} before the run started")
+            return
+        reason = messages.check_forces(msg, self.step, self.case.vehicle_ids, self.case.wheel_counts)
+        i = msg.vehicle_index
+        if reason is None and (i not in self.remote):
+            reason = f"{messages.UNKNOWN_VEHICLE}: vehicle {msg.vehicle_id} is integrated inside the bridge node"
+        if reason is None and self.got[i]:
+            reason = f"{messages.DUPLICATE}: second set of forces of vehicle {msg.vehicle_id} for step {msg.step}"
+        if reason is not None:
+            self._reject(reason)
+            return
+        self.forces[0, self.case.wheels[i]] = msg.force
+        self.tensile[i] = msg.tensile_count
+        self.got[i] = True
+        if self.got.all():
+            self._advance()
+
+    def _reject(self, reason):
+        self.rejected[messages.kind_of(reason)] += 1
+        self.last_rejection = reason
+        self.get_logger().warn(f"rejected: {reason}")
+        self._diagnostics(DiagnosticStatus.WARN, "rejected a message")
+
+    def _advance(self):
+        """Integrate with the forces in; request the next step (a loop, not a recursion, for the
+        case where every vehicle is inside this node and nothing is awaited)."""
+        while True:
+            self.component.step(self.forces)
+            n = self.step + 1
+            D = self.component.displacement[0]
+            if not np.isfinite(D).all():
+                self.fail(f"the solution diverged (non-finite displacements) at step {n}")
+                return
+            self._publish_response(n)
+            if n % self.params["diagnostics_period"] == 0:
+                self._diagnostics(DiagnosticStatus.OK, "running")
+            if n >= self.N:
+                # Final kinematics: the vehicles publish their last state and finish; nothing is awaited.
+                kin = self.component.kinematics()
+                pos = self.component.positions(n)[0]
+                self.step = n
+                self._publish_kin(self.kin_out.fill(n, pos, kin[0][0], kin[1][0], kin[2][0]))
+                if self.local:
+                    self._step_local(n, kin, pos)
+                self.deadline = None
+                self.done = True
+                return
+            self._request(n, self.params["step_timeout"])
+            if not self.got.all():
+                return
+
+    def _publish_response(self, n):
+        if self._publish_clock is not None:
+            self._publish_clock(self.clock_out.fill(n))
+        self._publish_resp(self.resp_out.fill(n, self.component.displacement[0]))
+
+    def tick(self):
+        """Deadline check, after every wake-up of the loop."""
+        if self.deadline is not None and not self.done and time.monotonic() > self.deadline:
+            missing = [f"{self.case.vehicle_ids[v]} (index {v}, node {vehicle_node_name(v)})"
+                       for v in self.remote if not self.got[v]]
+            timeout = self.params["step_timeout"] + (self.params["match_timeout"] if self.step == 0 else 0.0)
+            self.fail(f"vehicle {', '.join(missing)} sent no contact forces for step {self.step} within {timeout:g} s")
+
+    def fail(self, text):
+        self.error = text
+        self.done = True
+        self.deadline = None
+        self.get_logger().error(text)
+        self._diagnostics(DiagnosticStatus.ERROR, text)
+
+    def finish(self, timeout=5.0):
+        """Flush the reliable publishers (so the last messages reach everyone) and report. After a
+        failure only the diagnostics are flushed, briefly: a dead peer never acknowledges."""
+        from rclpy.duration import Duration
+        pubs = (self.pub_resp, self.pub_kin, self.pub_diag, self.pub_state)
+        if self.error is None:
+            self._diagnostics(DiagnosticStatus.OK, f"finished at step {self.step}")
+        else:
+            pubs, timeout = (self.pub_diag, self.pub_resp), min(timeout, 1.0)
+        for pub in pubs:
+            if pub is not None:
+                pub.wait_for_all_acked(Duration(seconds=timeout))
+
+    def _diagnostics(self, level, message):
+        st = DiagnosticStatus(level=level, name=DIAG_NAME, message=message,
+                              hardware_id=lockstep.fq_name(self.get_namespace(), self.get_name()))
+        tensile = int(self.tensile.sum() + (self.local_vehicles.tensile_steps.sum() if self.local else 0))
+        vals = {"step": self.step, "n_steps": self.N, "tensile_contact_steps": tensile,
+                "rejected_total": sum(self.rejected.values()),
+                **{f"rejected_{k}": c for k, c in self.rejected.items()},
+                "last_rejection": self.last_rejection, "error": self.error or ""}
+        st.values = [KeyValue(key=k, value=str(v)) for k, v in vals.items()]
+        arr = DiagnosticArray(status=[st])
+        arr.header.stamp = self.get_clock().now().to_msg()
+        self.pub_diag.publish(arr)
+
+    # ------------------------------------------------------------ standalone
+    def run(self, loop=None):
+        """Match, run every step, flush. Raises LockstepError / MatchTimeout on failure."""
+        loop = loop or lockstep.Loop(self.context, [self])
+        t0 = time.monotonic()
+        lockstep.wait_for_graph(self.context, self.needs(), self.params["match_timeout"])
+        t1, c1 = time.monotonic(), time.process_time()
+        self.begin()
+        loop.spin_until(lambda: self.done, tick=self.tick)
+        t2, c2 = time.monotonic(), time.process_time()
+        self.get_logger().info(f"matched in {t1 - t0:.2f} s; {self.step} steps in {t2 - t1:.2f} s "
+                               f"({self.step / max(t2 - t1, 1e-9):.0f} steps/s, "
+                               f"cpu {1e6 * (c2 - c1) / max(self.step, 1):.0f} us/step)")
+        self.wall_times = (t1 - t0, t2 - t1)
+        if not self.context.ok():
+            raise LockstepError(f"shut down at step {self.step}")
+        self.finish()
+        if self.error:
+            raise LockstepError(self.error)
+
+
+def run_node(cls, name, args=None, **node_kwargs):
+    """main() of a bridge_sim node: init, run, clean exit; 0 ok, 1 lockstep/graph error, 2 bad input."""
+    import rclpy
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = cls(**node_kwargs)
+        node.run()
+    except InputError as e:
+        print(f"{name}: error: {e}", file=sys.stderr)
+        code = 2
+    except (LockstepError, lockstep.MatchTimeout, SimulationError) as e:
+        print(f"{name}: error: {e}", file=sys.stderr)
+        code = 1
+    except KeyboardInterrupt:
+        code = 130
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return code
+
+
+def main(args=None):
+    if _wants_help(args):
+        return 0
+    sys.exit(run_node(BridgeNode, "bridge_node", args))
+
+
+def _wants_help(args, doc=__doc__, exe="bridge_node"):
+    argv = sys.argv[1:] if args is None else list(args)
+    ros = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
+    if any(a in ("-h", "--help") for a in argv[:ros]):
+        print(f"usage: {exe} --ros-args -p scenario:=FILE [-p speed:='40 mph'] [-p initial_condition:=NAME] "
+              f"[--params-file config/ros/{exe}.yaml] [-r __ns:=/NS]\n\n{doc.strip()}\n\nParameters: see docs/ros.md.")
+        return True
+    return False

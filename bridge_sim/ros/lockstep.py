@@ -1,0 +1,229 @@
+"""Lockstep plumbing over rclpy without an executor in the hot path.
+
+The one place that touches rclpy's internal wait-set API
+(``rclpy.impl.implementation_singleton.rclpy_implementation.WaitSet``): measured on this machine,
+an executor's per-spin overhead costs far more than DDS itself (docs/ros.md), so nodes block on a
+wait set holding their subscriptions and take messages until none are left.
+
+* :class:`Loop` drives the subscriptions, timers and guard conditions of one or more nodes from
+  one wait set: the bridge_sim nodes alone (one process each) or all of them composed in one
+  process. It wakes at once on SIGINT/SIGTERM (rclpy's handlers shut the context down).
+* :func:`wait_for_graph` blocks until a set of graph conditions hold (so many publishers or
+  subscribers matched, named nodes present) and otherwise raises :class:`MatchTimeout` naming
+  what is still missing.
+"""
+import time
+
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.signals import SignalHandlerGuardCondition
+
+# The longest a wait blocks before the loop re-checks the context and its deadlines (s). It costs
+# nothing in the hot path: a wait returns as soon as a message arrives.
+SLICE = 0.2
+
+
+class MatchTimeout(RuntimeError):
+    """The graph did not reach the expected state in time; the message names what is missing."""
+
+
+class Loop:
+    """A minimal single-threaded executor: one wait set over every entity of some nodes.
+
+    Subscription callbacks get each message taken (in arrival order, topic by topic); timers and
+    guard conditions call their callbacks. Services, clients and waitables are not served (the
+    nodes here create none that matter; parameter services stay idle).
+    """
+
+    # Entities are re-listed from the nodes this often (s): nodes may add subscriptions later.
+    REFRESH = 0.25
+
+    def __init__(self, context, nodes=()):
+        self.context = context
+        self.nodes = list(nodes)
+        self._wake = SignalHandlerGuardCondition(context)
+        self._ws = None
+        self._counts = None
+        self._listed = None
+        self._listed_at = 0.0
+
+    def add(self, node):
+        self.nodes.append(node)
+        self._listed = None
+
+    def close(self):
+        try:
+            self._wake.destroy()
+        except Exception:               # context already shut down
+            pass
+
+    def _entities(self):
+        subs, timers, guards = [], [], []
+        for node in self.nodes:
+            subs.extend(node.subscriptions)
+            timers.extend(node.timers)
+            guards.extend(node.guards)
+        return subs, timers, guards
+
+    def spin_once(self, timeout):
+        """Wait up to ``timeout`` s for work, then do all of it. Returns False if the context is down."""
+        now = time.monotonic()
+        if self._listed is None or now - self._listed_at > self.REFRESH:
+            if not self.context.ok():
+                return False
+            self._listed, self._listed_at = self._entities(), now
+        subs, timers, guards = self._listed
+        counts = (len(subs), len(guards) + 1, len(timers))
+        if counts != self._counts:
+            self._ws = _rclpy.WaitSet(counts[0], counts[1], counts[2], 0, 0, 0, self.context.handle)
+            self._counts = counts
+        ws = self._ws
+        ws.clear_entities()
+        for s in subs:
+            ws.add_subscription(s.handle)
+        for g in guards:
+            ws.add_guard_condition(g.handle)
+        ws.add_guard_condition(self._wake.handle)
+        for t in timers:
+            ws.add_timer(t.handle)
+        ws.wait(max(0, int(timeout * 1e9)))
+        subs_ready = ws.get_ready_entities("subscription")
+        # The context can only have gone down with the signal guard fired or a timeout (and it is
+        # re-checked at every refresh anyway).
+        if not subs_ready and not self.context.ok():
+            return False
+        if timers:
+            ready = ws.get_ready_entities("timer")
+            for t in timers:
+                if t.handle.pointer in ready and t.handle.is_timer_ready():
+                    t.handle.call_timer()
+                    t.callback()
+        if guards:
+            ready = ws.get_ready_entities("guard_condition")
+            for g in guards:
+                if g.handle.pointer in ready and g.callback is not None:
+                    g.callback()
+        for s in subs:
+            if s.handle.pointer in subs_ready:
+                take, cb, mtype, raw = s.handle.take_message, s.callback, s.msg_type, s.raw
+                while True:
+                    got = take(mtype, raw)
+                    if got is None:
+                        break
+                    cb(got[0])
+        return True
+
+    def spin_until(self, done, timeout=None, tick=None):
+        """Spin until ``done()`` is true. ``tick()`` runs after every wake-up (deadline checks);
+        ``timeout`` (s) bounds the whole wait. Returns True if ``done()``, False on timeout or shutdown."""
+        end = None if timeout is None else time.monotonic() + timeout
+        while not done():
+            left = SLICE if end is None else min(SLICE, end - time.monotonic())
+            if left <= 0:
+                return False
+            if not self.spin_once(left):
+                return False
+            if tick is not None:
+                tick()
+        return True
+
+
+# ---------------------------------------------------------------- hot-path helpers
+def publisher_fn(publisher):
+    """The bound C-level publish of an rclpy publisher: skips the per-call type check and handle
+    context manager of ``Publisher.publish`` (the message type is fixed by construction)."""
+    return publisher.handle.publish
+
+
+def raw_publisher_fn(publisher):
+    """The C-level publish of already serialized CDR (bytes or bytearray) on an rclpy publisher."""
+    return publisher.handle.publish_raw
+
+
+def take_all(subscription):
+    """Every message waiting on a subscription, oldest first (no callbacks)."""
+    out, take = [], subscription.handle.take_message
+    while True:
+        got = take(subscription.msg_type, subscription.raw)
+        if got is None:
+            return out
+        out.append(got[0])
+
+
+def wait_for_messages(context, subscriptions, timeout):
+    """Block until at least one of ``subscriptions`` has a message, or ``timeout`` s pass.
+    Returns the subscriptions that are ready (empty on timeout or shutdown)."""
+    ws = _rclpy.WaitSet(len(subscriptions), 1, 0, 0, 0, 0, context.handle)
+    wake = SignalHandlerGuardCondition(context)
+    try:
+        end = time.monotonic() + timeout
+        while context.ok():
+            left = end - time.monotonic()
+            if left <= 0:
+                return []
+            ws.clear_entities()
+            for s in subscriptions:
+                ws.add_subscription(s.handle)
+            ws.add_guard_condition(wake.handle)
+            ws.wait(int(min(left, SLICE) * 1e9))
+            ready = ws.get_ready_entities("subscription")
+            hit = [s for s in subscriptions if s.handle.pointer in ready]
+            if hit:
+                return hit
+        return []
+    finally:
+        wake.destroy()
+
+
+# ---------------------------------------------------------------- graph matching
+def _node_names(infos):
+    return {(i.node_namespace.rstrip("/") + "/" + i.node_name) for i in infos}
+
+
+def fq_name(namespace, name):
+    return namespace.rstrip("/") + "/" + name
+
+
+class Need:
+    """One graph condition: ``count`` matched peers on an endpoint, and some named nodes there.
+
+    kind: "subscribers" of a publisher, or "publishers" of a subscription.
+    nodes: {fully qualified node name: description used in the error (e.g. "vehicle car_2")}.
+    """
+
+    def __init__(self, node, endpoint, kind, nodes=None, count=None, what=None):
+        self.node, self.endpoint, self.kind = node, endpoint, kind
+        self.nodes = dict(nodes or {})
+        self.count = len(self.nodes) if count is None else count
+        self.what = what
+
+    def missing(self):
+        """Descriptions of what is not there yet (empty when satisfied)."""
+        topic = self.endpoint.topic_name
+        if self.kind == "subscribers":
+            seen = _node_names(self.node.get_subscriptions_info_by_topic(topic))
+            matched = self.endpoint.get_subscription_count()
+            role = "subscriber"
+        else:
+            seen = _node_names(self.node.get_publishers_info_by_topic(topic))
+            matched = self.endpoint.get_publisher_count()
+            role = "publisher"
+        out = [f"{desc} (node {name}: no {role} on {topic})" for name, desc in self.nodes.items() if name not in seen]
+        if not out and matched < self.count:
+            out.append(f"{self.count - matched} of {self.count} {self.what or role + 's'} on {topic} "
+                       f"not matched yet (seen: {', '.join(sorted(seen)) or 'none'})")
+        return out
+
+
+def wait_for_graph(context, needs, timeout, poll=0.02):
+    """Block until every :class:`Need` is met; raise :class:`MatchTimeout` naming what is missing.
+    Graph queries need no spinning, so this is safe to call with other nodes idle in the process."""
+    end = time.monotonic() + timeout
+    while True:
+        missing = [m for n in needs for m in n.missing()]
+        if not missing:
+            return
+        if not context.ok():
+            raise MatchTimeout("shut down while waiting for: " + "; ".join(missing))
+        if time.monotonic() >= end:
+            raise MatchTimeout(f"not matched within {timeout:g} s: " + "; ".join(missing))
+        time.sleep(poll)

@@ -1,0 +1,434 @@
+"""Conversions between the core components' arrays and bridge_sim_msgs, and checks of what arrives.
+
+The lockstep topics travel as raw CDR (``publish_raw`` / ``raw=True`` subscriptions): building
+and parsing rclpy message objects costs tens of microseconds per message, more than DDS itself.
+
+* Outgoing messages (``*Out``) are serialized once, by rclpy, from a template of the right sizes;
+  each step only patches the step, the stamp and the numbers in place (numpy views onto the
+  buffer), and the buffer is published as is. ``.message()`` gives the rclpy message back.
+* Incoming messages are parsed by :func:`decode` (a walk over the little-endian XCDR1 layout of
+  the fields listed in :data:`FIELDS`), arrays as zero-copy numpy views. Tests check both
+  directions against rclpy's own (de)serializer.
+
+Validation functions return ``None`` for a good message or a reason string ``"<kind>: <text>"``;
+``<kind>`` is one of :data:`REJECT_KINDS` and is what the bridge counts in its diagnostics.
+"""
+import struct
+from types import SimpleNamespace
+
+import numpy as np
+from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
+
+from bridge_sim_msgs.msg import BridgeModel, BridgeResponse, VehicleState, WheelContactForces, WheelKinematics
+
+WRONG_STEP, WRONG_SIZE, NON_FINITE, UNKNOWN_VEHICLE, DUPLICATE = (
+    "wrong_step", "wrong_size", "non_finite", "unknown_vehicle", "duplicate")
+REJECT_KINDS = (WRONG_STEP, WRONG_SIZE, NON_FINITE, UNKNOWN_VEHICLE, DUPLICATE)
+
+
+def kind_of(reason):
+    return reason.split(":", 1)[0]
+
+
+# ---------------------------------------------------------------- CDR layout
+HEADER = (("i32", "sec"), ("u32", "nanosec"), ("string", "frame_id"))
+FIELDS = {
+    WheelKinematics: HEADER + (("u64", "step"), ("strseq", "vehicle_ids"), ("u32seq", "wheel_counts"),
+                               ("f64seq", "position"), ("f64seq", "displacement"), ("f64seq", "velocity"),
+                               ("f64seq", "acceleration")),
+    WheelContactForces: HEADER + (("u64", "step"), ("string", "vehicle_id"), ("u32", "vehicle_index"),
+                                  ("f64seq", "force"), ("u32", "tensile_count")),
+    VehicleState: HEADER + (("u64", "step"), ("string", "vehicle_id"), ("f64seq", "displacement"),
+                            ("f64seq", "velocity"), ("f64seq", "acceleration"), ("f64seq", "contact_force"),
+                            ("f64seq", "wheel_position")),
+    BridgeResponse: HEADER + (("u64", "step"), ("f64seq", "joint_deflection"), ("f64seq", "joint_displacement_x"),
+                              ("f64seq", "member_force"), ("f64seq", "member_stress")),
+    Clock: (("i32", "sec"), ("u32", "nanosec")),
+}
+_SCALAR = {"i32": ("<i", 4), "u32": ("<I", 4), "u64": ("<Q", 8)}
+_U32 = struct.Struct("<I")
+CDR_LE = b"\x00\x01"            # encapsulation: plain CDR, little endian
+
+
+def _align(o, n):
+    """Alignment counts from the end of the 4-byte encapsulation header."""
+    return 4 + ((o - 4 + n - 1) & ~(n - 1))
+
+
+def walk(buf, fields):
+    """{name: (offset, count)} of each field of a CDR buffer (offset of the value / first element;
+    count 1 for scalars, characters without the NUL for strings), and {"#" + name: offset of the
+    count word} for strings and sequences. Raises ValueError if malformed."""
+    if buf[:2] != CDR_LE:
+        raise ValueError("not little-endian plain CDR")
+    try:
+        return _walk(buf, fields)
+    except struct.error as e:
+        raise ValueError(f"truncated ({e})") from None
+
+
+def _walk(buf, fields):
+    out, o, end = {}, 4, len(buf)
+    for kind, name in fields:
+        if kind in _SCALAR:
+            size = _SCALAR[kind][1]
+            o = _align(o, size)
+            out[name] = (o, 1)
+            o += size
+        elif kind == "string":
+            o = _align(o, 4)
+            n = _U32.unpack_from(buf, o)[0]
+            out[name], out["#" + name] = (o + 4, max(n - 1, 0)), o
+            o += 4 + n
+        elif kind == "strseq":
+            o = _align(o, 4)
+            count = _U32.unpack_from(buf, o)[0]
+            out[name], out["#" + name] = (o, count), o
+            o += 4
+            for _ in range(count):
+                o = _align(o, 4)
+                o += 4 + _U32.unpack_from(buf, o)[0]
+        else:                                   # u32seq, f64seq
+            size = 4 if kind == "u32seq" else 8
+            o = _align(o, 4)
+            count = _U32.unpack_from(buf, o)[0]
+            out["#" + name] = o
+            o += 4
+            if count:
+                o = _align(o, size)
+            out[name] = (o, count)
+            o += size * count
+        if o > end:
+            raise ValueError(f"truncated at field {name}")
+    return out
+
+
+def decode(buf, msg_type):
+    """A raw CDR message as a namespace of its fields (numbers as int, arrays as numpy views)."""
+    fields = FIELDS[msg_type]
+    offs = walk(buf, fields)
+    d = {}
+    for kind, name in fields:
+        o, n = offs[name]
+        if kind in _SCALAR:
+            d[name] = struct.unpack_from(_SCALAR[kind][0], buf, o)[0]
+        elif kind == "string":
+            d[name] = bytes(buf[o:o + n]).decode("utf-8", "replace")
+        elif kind == "strseq":
+            d[name] = _strings(buf, o, n)
+        elif kind == "u32seq":
+            d[name] = np.frombuffer(buf, np.uint32, n, o)
+        else:
+            d[name] = np.frombuffer(buf, np.float64, n, o)
+    return SimpleNamespace(**d)
+
+
+def _strings(buf, o, count):
+    out = []
+    o += 4
+    for _ in range(count):
+        o = _align(o, 4)
+        n = _U32.unpack_from(buf, o)[0]
+        out.append(bytes(buf[o + 4:o + 3 + n]).decode("utf-8", "replace"))
+        o += 4 + n
+    return out
+
+
+def f64(values):
+    """Zero-copy float64 view of a float64[] field (array.array from rclpy, or a numpy array)."""
+    return values if isinstance(values, np.ndarray) else np.frombuffer(values, np.float64)
+
+
+def stamp_parts(step, dt):
+    """(sec, nanosec) of the simulated time step * dt, from integer nanoseconds (no float drift)."""
+    return divmod(int(round(step * dt * 1e9)), 1_000_000_000)
+
+
+def set_stamp(header, step, dt):
+    header.stamp.sec, header.stamp.nanosec = stamp_parts(step, dt)
+
+
+# ---------------------------------------------------------------- outgoing, preallocated raw CDR
+class RawOut:
+    """A message serialized once by rclpy; fill() patches step, stamp and numbers in place."""
+
+    def __init__(self, template, dt):
+        self.type = type(template)
+        self.buf = bytearray(serialize_message(template))
+        self.offsets = walk(self.buf, FIELDS[self.type])
+        self.dt = dt
+        self._stamp = self.offsets["sec"][0]
+        self._step = self.offsets["step"][0] if "step" in self.offsets else None
+
+    def view(self, name):
+        o, n = self.offsets[name]
+        return np.frombuffer(self.buf, np.float64, n, o)
+
+    def set_step(self, step):
+        struct.pack_into("<iI", self.buf, self._stamp, *stamp_parts(step, self.dt))
+        if self._step is not None:
+            struct.pack_into("<Q", self.buf, self._step, step)
+
+    def message(self):
+        """The current content as an rclpy message (tests, logging)."""
+        return deserialize_message(bytes(self.buf), self.type)
+
+
+def _zeros(n):
+    return [0.0] * int(n)
+
+
+class KinematicsOut(RawOut):
+    """WheelKinematics of every wheel at one step (bridge -> vehicles)."""
+
+    def __init__(self, vehicle_ids, wheel_counts, dt, frame_id=""):
+        n = int(sum(wheel_counts))
+        super().__init__(WheelKinematics(header=_header(frame_id), vehicle_ids=list(vehicle_ids),
+                                         wheel_counts=[int(c) for c in wheel_counts], position=_zeros(n),
+                                         displacement=_zeros(n), velocity=_zeros(n), acceleration=_zeros(n)), dt)
+        self.position, self.displacement = self.view("position"), self.view("displacement")
+        self.velocity, self.acceleration = self.view("velocity"), self.view("acceleration")
+
+    def fill(self, step, position, displacement, velocity, acceleration):
+        self.set_step(step)
+        self.position[:] = position
+        self.displacement[:] = displacement
+        self.velocity[:] = velocity
+        self.acceleration[:] = acceleration
+        return self.buf
+
+
+class ForcesOut(RawOut):
+    """WheelContactForces of one vehicle (vehicle -> bridge)."""
+
+    def __init__(self, vehicle_id, vehicle_index, n_wheels, dt, frame_id=""):
+        super().__init__(WheelContactForces(header=_header(frame_id), vehicle_id=vehicle_id,
+                                            vehicle_index=int(vehicle_index), force=_zeros(n_wheels)), dt)
+        self.force = self.view("force")
+        self._tensile = self.offsets["tensile_count"][0]
+
+    def fill(self, step, force, tensile_count):
+        self.set_step(step)
+        self.force[:] = force
+        _U32.pack_into(self.buf, self._tensile, int(tensile_count) & 0xFFFFFFFF)
+        return self.buf
+
+
+class StateOut(RawOut):
+    """VehicleState of one vehicle body: [bounce, pitch, roll] of the DOFs it has."""
+
+    def __init__(self, vehicle_id, n_dof, n_wheels, dt, frame_id=""):
+        super().__init__(VehicleState(header=_header(frame_id), vehicle_id=vehicle_id, displacement=_zeros(n_dof),
+                                      velocity=_zeros(n_dof), acceleration=_zeros(n_dof),
+                                      contact_force=_zeros(n_wheels), wheel_position=_zeros(n_wheels)), dt)
+        self.n_dof = n_dof
+        self.displacement, self.velocity = self.view("displacement"), self.view("velocity")
+        self.acceleration = self.view("acceleration")
+        self.contact_force, self.wheel_position = self.view("contact_force"), self.view("wheel_position")
+
+    def fill(self, step, displacement, velocity, acceleration, contact_force, wheel_position):
+        self.set_step(step)
+        k = self.n_dof
+        self.displacement[:] = displacement[:k]
+        self.velocity[:] = velocity[:k]
+        self.acceleration[:] = acceleration[:k]
+        self.contact_force[:] = contact_force
+        self.wheel_position[:] = wheel_position
+        return self.buf
+
+
+class ResponseOut(RawOut):
+    """BridgeResponse of the whole bridge at one step, from the DOF vector D (one linear map)."""
+
+    def __init__(self, model, dt, frame_id=""):
+        nj, nm = len(model.joint_ids), len(model.member_ids)
+        super().__init__(BridgeResponse(header=_header(frame_id), joint_deflection=_zeros(nj),
+                                        joint_displacement_x=_zeros(nj), member_force=_zeros(nm),
+                                        member_stress=_zeros(nm)), dt)
+        self.rows = np.vstack([-model.Jv, model.Ju, model.R])      # deflection (down +), x displacement, force
+        self.nj = nj
+        self.defl, self.ux = self.view("joint_deflection"), self.view("joint_displacement_x")
+        self.force, self.stress = self.view("member_force"), self.view("member_stress")
+        self.divisor = np.asarray(model.stress_divisor, float)
+
+    def fill(self, step, D):
+        self.set_step(step)
+        out = self.rows @ D
+        nj = self.nj
+        self.defl[:] = out[:nj]
+        self.ux[:] = out[nj:2 * nj]
+        self.force[:] = out[2 * nj:]
+        np.divide(self.force, self.divisor, out=self.stress)
+        return self.buf
+
+
+class ClockOut(RawOut):
+    """rosgraph_msgs/Clock of the simulated time step * dt."""
+
+    def __init__(self, dt):
+        super().__init__(Clock(), dt)
+
+    def fill(self, step):
+        self.set_step(step)
+        return self.buf
+
+
+def _header(frame_id):
+    from std_msgs.msg import Header
+    return Header(frame_id=frame_id)
+
+
+# ---------------------------------------------------------------- incoming, checked
+class KinematicsIn:
+    """A vehicle's reader of the bridge's WheelKinematics: when a message has exactly the layout the
+    bridge of this scenario sends (same length and sequence counts), its wheels' numbers are read at
+    fixed offsets; anything else, and any message read with ``full``, goes through :func:`decode`
+    and :func:`check_kinematics`."""
+
+    def __init__(self, vehicle_ids, wheel_counts, wheels, dt):
+        tmpl = KinematicsOut(vehicle_ids, wheel_counts, dt)
+        self.length = len(tmpl.buf)
+        off = tmpl.offsets
+        self.step_at = off["step"][0]
+        # every count word: frame_id length, ids count, wheel_counts count, the four array counts
+        self.counts = [(off["#" + k], bytes(tmpl.buf[off["#" + k]:off["#" + k] + 4])) for k in
+                       ("frame_id", "vehicle_ids", "wheel_counts", "position", "displacement", "velocity", "acceleration")]
+        a, b = wheels.start, wheels.stop
+        self.at = {k: off[k][0] + 8 * a for k in ("position", "displacement", "velocity", "acceleration")}
+        self.n = b - a
+        self.vehicle_ids, self.wheel_counts, self.wheels = list(vehicle_ids), list(wheel_counts), wheels
+
+    def read(self, buf, step, full=False):
+        """(step, position, (w, ẇ, ẅ)) of this vehicle's wheels, or (step, None, reason). ``full``:
+        check everything, the vehicle ids too (the fast path trusts the layout)."""
+        if not full and len(buf) == self.length and all(buf[o:o + 4] == c for o, c in self.counts):
+            got = struct.unpack_from("<Q", buf, self.step_at)[0]
+            if got != step:
+                return got, None, f"{WRONG_STEP}: kinematics for step {got}, expected step {step}"
+            n, at = self.n, self.at
+            w = np.frombuffer(buf, np.float64, n, at["displacement"])
+            wd = np.frombuffer(buf, np.float64, n, at["velocity"])
+            wdd = np.frombuffer(buf, np.float64, n, at["acceleration"])
+            if not np.isfinite(w.sum() + wd.sum() + wdd.sum()):
+                return got, None, f"{NON_FINITE}: kinematics at step {step} are not finite"
+            return got, np.frombuffer(buf, np.float64, n, at["position"]), (w[None], wd[None], wdd[None])
+        try:
+            msg = decode(buf, WheelKinematics)
+        except (ValueError, struct.error) as e:
+            return -1, None, f"{WRONG_SIZE}: malformed WheelKinematics ({e})"
+        reason = check_kinematics(msg, step, self.vehicle_ids, self.wheel_counts)
+        if reason is None:      # a layout this reader did not expect, but valid (e.g. another frame_id)
+            return msg.step, msg.position[self.wheels], kinematics_of(msg, self.wheels)
+        return msg.step, None, reason
+
+
+class ForcesIn:
+    """The bridge's reader of WheelContactForces: a message laid out exactly as this scenario's
+    vehicle nodes send it (length, count words, its vehicle's id) is read at fixed offsets; any
+    other goes through :func:`decode`. Either way the result is checked by :func:`check_forces`."""
+
+    def __init__(self, vehicle_ids, wheel_counts, dt):
+        self.layouts = {}                                # length -> (index offset, {index: layout})
+        for v, (vid, nw) in enumerate(zip(vehicle_ids, wheel_counts)):
+            t = ForcesOut(vid, v, nw, dt)
+            off = t.offsets
+            words = tuple((off["#" + k], bytes(t.buf[off["#" + k]:off["#" + k] + 4]))
+                          for k in ("frame_id", "vehicle_id", "force"))
+            at, n = off["vehicle_id"]
+            lay = (words, at, bytes(t.buf[at:at + n]), off["step"][0], off["force"][0], nw, off["tensile_count"][0])
+            self.layouts.setdefault(len(t.buf), (off["vehicle_index"][0], {}))[1][v] = lay
+        self.vehicle_ids, self.wheel_counts = list(vehicle_ids), list(wheel_counts)
+
+    def read(self, buf):
+        """A namespace with step, vehicle_id, vehicle_index, force, tensile_count; ValueError if malformed."""
+        known = self.layouts.get(len(buf))
+        if known is not None:
+            v = _U32.unpack_from(buf, known[0])[0]
+            lay = known[1].get(v)
+            if lay is not None:
+                words, at, vid, step_at, force_at, nw, tens_at = lay
+                if buf[at:at + len(vid)] == vid and all(buf[o:o + 4] == c for o, c in words):
+                    return SimpleNamespace(step=struct.unpack_from("<Q", buf, step_at)[0],
+                                           vehicle_id=self.vehicle_ids[v], vehicle_index=v,
+                                           force=np.frombuffer(buf, np.float64, nw, force_at),
+                                           tensile_count=_U32.unpack_from(buf, tens_at)[0])
+        return decode(buf, WheelContactForces)
+
+
+def check_forces(msg, step, vehicle_ids, wheel_counts):
+    """A vehicle's WheelContactForces for the bridge at ``step``: None if usable, else a reason."""
+    i = msg.vehicle_index
+    if i >= len(vehicle_ids) or msg.vehicle_id != vehicle_ids[i]:
+        return (f"{UNKNOWN_VEHICLE}: vehicle {msg.vehicle_id!r} with index {i} is not in this system "
+                f"(vehicles: {', '.join(vehicle_ids)})")
+    if msg.step != step:
+        return f"{WRONG_STEP}: forces of vehicle {msg.vehicle_id} for step {msg.step} while the bridge is at step {step}"
+    n = len(msg.force)
+    if n != wheel_counts[i]:
+        return f"{WRONG_SIZE}: vehicle {msg.vehicle_id} sent {n} wheel forces, it has {wheel_counts[i]} wheels"
+    if not np.isfinite(f64(msg.force).sum()):           # NaN or ±inf anywhere makes the sum non-finite
+        return f"{NON_FINITE}: vehicle {msg.vehicle_id} sent non-finite forces at step {step}"
+    return None
+
+
+def check_kinematics(msg, step, vehicle_ids, wheel_counts):
+    """WheelKinematics for a vehicle expecting ``step``: None if usable, else a reason."""
+    if msg.step != step:
+        return f"{WRONG_STEP}: kinematics for step {msg.step}, expected step {step}"
+    if list(msg.vehicle_ids) != list(vehicle_ids) or [int(c) for c in msg.wheel_counts] != list(wheel_counts):
+        return (f"{UNKNOWN_VEHICLE}: the bridge's vehicles {list(msg.vehicle_ids)} with wheel counts "
+                f"{[int(c) for c in msg.wheel_counts]} differ from this scenario's {list(vehicle_ids)} / {list(wheel_counts)}")
+    n = int(sum(wheel_counts))
+    for name in ("position", "displacement", "velocity", "acceleration"):
+        if len(getattr(msg, name)) != n:
+            return f"{WRONG_SIZE}: kinematics field {name} has {len(getattr(msg, name))} values, expected {n}"
+    for name in ("displacement", "velocity", "acceleration"):
+        if not np.isfinite(f64(getattr(msg, name))).all():
+            return f"{NON_FINITE}: kinematics field {name} at step {step} is not finite"
+    return None
+
+
+def kinematics_of(msg, wheels):
+    """(w, ẇ, ẅ), each (1, len(wheels)), of the wheels ``wheels`` (a slice) from WheelKinematics."""
+    return (f64(msg.displacement)[None, wheels], f64(msg.velocity)[None, wheels], f64(msg.acceleration)[None, wheels])
+
+
+def response_arrays(msg):
+    """(joint_deflection, joint_displacement_x, member_force, member_stress) of a BridgeResponse."""
+    return (f64(msg.joint_deflection), f64(msg.joint_displacement_x), f64(msg.member_force), f64(msg.member_stress))
+
+
+# ---------------------------------------------------------------- the model description
+def vehicle_dofs(fleet, v):
+    """How many leading [bounce, pitch, roll] DOFs vehicle v really has (0 for a moving force)."""
+    active = np.asarray(fleet.active[v], bool)
+    return int(active.size - np.argmax(active[::-1])) if active.any() else 0
+
+
+def wheel_counts(fleet):
+    return [int(c) for c in np.bincount(fleet.vehicle, minlength=len(fleet.ids))]
+
+
+def bridge_model_msg(model, fleet, dt, n_steps, frame_id=""):
+    """The latched BridgeModel: fixes the order of every joint / member / vehicle array."""
+    import array
+    m = BridgeModel()
+    m.header.frame_id = frame_id
+    m.step = 0
+    m.name = model.spec.name
+    m.joint_ids = list(model.joint_ids)
+    m.joint_planes = list(model.joint_planes)
+    m.joint_x = array.array("d", np.asarray(model.joint_x, float))
+    m.joint_y = array.array("d", np.asarray(model.joint_y, float))
+    m.member_ids = list(model.member_ids)
+    m.member_kinds = list(model.member_kinds)
+    m.member_planes = list(model.member_planes)
+    m.member_start = list(model.member_start)
+    m.member_end = list(model.member_end)
+    m.member_area = array.array("d", np.asarray(model.member_area, float))
+    m.vehicle_ids = list(fleet.ids)
+    m.wheel_counts = array.array("I", wheel_counts(fleet))
+    m.dt = float(dt)
+    m.n_steps = int(n_steps)
+    return m

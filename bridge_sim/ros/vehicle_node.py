@@ -1,0 +1,187 @@
+"""A vehicle node: owns a ``vehicles.VehicleComponent`` for one vehicle of the scenario.
+
+On each WheelKinematics (step n, every wheel) it takes its own wheels' slice, publishes its
+VehicleState at step n (eq. 5 contact force completed with the bridge acceleration of step n,
+body bounce/pitch/roll), then calls ``step()`` and publishes its WheelContactForces for the
+bridge's step n -> n+1. At the last step (n == n_steps, known from the same scenario) it sends
+its state only and exits. It waits for ``state_subscribers`` listeners on vehicle_state before
+answering step 0, so no state is lost; it exits with an error if the bridge goes away or sends
+nothing for ``step_timeout`` s. No physics here.
+
+Its node name is ``vehicle_<index>`` (the bridge looks for it by that name).
+"""
+import sys
+import time
+
+import numpy as np
+from rclpy.node import Node
+
+from ..errors import InputError
+from . import lockstep, messages, topics
+from .bridge_node import Case, LockstepError, declare, run_node, vehicle_node_name, _wants_help
+from bridge_sim_msgs.msg import VehicleState, WheelContactForces, WheelKinematics
+
+PARAMS = {
+    "scenario": ("", "Scenario YAML file (the same as the bridge's)."),
+    "speed": ("", "Train speed: a string with units ('40 mph') or a number in m/s; empty: the scenario's first."),
+    "initial_condition": ("", "Name of the scenario's initial condition; empty: its first."),
+    "vehicle_index": (-1, "Index of this node's vehicle in the scenario (train order, from 0)."),
+    "vehicle_id": ("", "Id of this node's vehicle (instead of vehicle_index)."),
+    "step_timeout": (5.0, "Seconds (wall clock) without kinematics from the bridge before giving up."),
+    "match_timeout": (30.0, "Seconds (wall clock) to wait for the bridge's first kinematics and for the state listeners."),
+    "state_subscribers": (1, "Subscribers of vehicle_state (e.g. the recorder) to wait for before step 0."),
+}
+
+
+def _read_vehicle(context=None, parameter_overrides=None, **kwargs):
+    """The vehicle index from the parameters, read before the node exists (its name carries the index)."""
+    probe = Node("vehicle_param_probe", context=context, cli_args=kwargs.get("cli_args"),
+                 parameter_overrides=parameter_overrides, start_parameter_services=False, enable_rosout=False,
+                 namespace=kwargs.get("namespace"))
+    try:
+        index = declare(probe, "vehicle_index", -1, PARAMS["vehicle_index"][1])
+        vid = declare(probe, "vehicle_id", "", PARAMS["vehicle_id"][1])
+        scenario = declare(probe, "scenario", "", PARAMS["scenario"][1])
+    finally:
+        probe.destroy_node()
+    return index, vid, scenario
+
+
+class VehicleNode(Node):
+    def __init__(self, vehicle_index=None, **kwargs):
+        kwargs.setdefault("start_parameter_services", False)
+        if vehicle_index is None:
+            index, vid, scenario = _read_vehicle(**kwargs)
+            if index < 0 and vid:
+                from ..config import load_scenario
+                from ..vehicles import build_fleet
+                ids = build_fleet(load_scenario(scenario))[0].ids
+                if vid not in ids:
+                    raise InputError(scenario, "vehicle_id", f"no vehicle {vid!r} in this scenario (vehicles: {', '.join(ids)})")
+                index = ids.index(vid)
+            if index < 0:
+                raise InputError("<parameter>", "vehicle_index", "give vehicle_index (or vehicle_id) of this node's vehicle")
+            vehicle_index = index
+        super().__init__(vehicle_node_name(vehicle_index), **kwargs)
+        p = {k: declare(self, k, d, desc, dynamic=(k == "speed")) for k, (d, desc) in PARAMS.items()}
+        self.params = p
+        self.case = case = Case(p["scenario"], p["speed"], p["initial_condition"])
+        if not 0 <= vehicle_index < len(case.vehicle_ids):
+            raise InputError(case.scenario.file, "vehicle_index",
+                             f"{vehicle_index} is not a vehicle of this scenario (0..{len(case.vehicle_ids) - 1})")
+        if p["vehicle_id"] and p["vehicle_id"] != case.vehicle_ids[vehicle_index]:
+            raise InputError(case.scenario.file, "vehicle_id",
+                             f"vehicle {vehicle_index} is {case.vehicle_ids[vehicle_index]!r}, not {p['vehicle_id']!r}")
+        self.index = v = vehicle_index
+        self.vehicle_id = case.vehicle_ids[v]
+        self.wheels = case.wheels[v]
+        self.component = case.vehicle_component([v])
+        s = case.setup
+        self.dt, self.N = s.dt, case.n_steps
+        self.x_start = s.layout.x_start[self.wheels]
+        self.x_dir = s.layout.direction[self.wheels]
+        qos = topics.lockstep_qos()
+        self.pub_forces = self.create_publisher(WheelContactForces, topics.CONTACT_FORCES, qos)
+        self.pub_state = self.create_publisher(VehicleState, topics.VEHICLE_STATE, qos)
+        self.sub_kin = self.create_subscription(WheelKinematics, topics.WHEEL_KINEMATICS, self._on_kinematics, qos,
+                                                raw=True)
+        self._publish_forces = lockstep.raw_publisher_fn(self.pub_forces)
+        self._publish_state = lockstep.raw_publisher_fn(self.pub_state)
+        self.kin_in = messages.KinematicsIn(case.vehicle_ids, case.wheel_counts, self.wheels, s.dt)
+        nw = case.wheel_counts[v]
+        self.forces_out = messages.ForcesOut(self.vehicle_id, v, nw, s.dt)
+        self.state_out = messages.StateOut(self.vehicle_id, messages.vehicle_dofs(s.fleet, v), nw, s.dt)
+        self.step = 0                      # the step whose kinematics are expected next
+        self.done = False
+        self.error = None
+        self.last = time.monotonic()
+        self.started = False
+        self.seen_bridge = False
+
+    def _on_kinematics(self, buf):
+        if self.done:
+            return
+        n = self.step
+        got, pos, kin = self.kin_in.read(buf, n, full=n <= 1)
+        reason = kin if pos is None else None
+        if reason is not None and 0 <= got < n:        # a repeat of an old step: ignore
+            return
+        if reason is None and n <= 1:
+            # Same scenario, speed and dt on both sides: the wheel positions must agree.
+            own = self.x_start + self.x_dir * (self.case.speed * n * self.dt)
+            if not np.allclose(pos, own, rtol=0, atol=1e-9 * max(1.0, float(np.abs(own).max()))):
+                reason = (f"wrong_step: the bridge's wheel positions at step {n} differ from this node's "
+                          f"(different scenario, speed or dt?)")
+        if reason is not None:
+            self.fail(f"vehicle {self.vehicle_id}: bad kinematics from the bridge: {reason}")
+            return
+        self.last = time.monotonic()
+        comp = self.component
+        if n == 0:
+            self.started = True
+            comp.start(kin)
+            cf = comp.contact_force[0]
+            # No state may be lost: wait for the listeners of vehicle_state first.
+            lockstep.wait_for_graph(self.context, [lockstep.Need(
+                self, self.pub_state, "subscribers", count=self.params["state_subscribers"],
+                what="vehicle_state subscribers")], self.params["match_timeout"])
+        else:
+            cf = comp.contact_forces(kin)[0]
+        d, v, a = comp.body_state()
+        state = self.state_out.fill(n, d[0, 0], v[0, 0], a[0, 0], cf, pos)
+        if n >= self.N:
+            self._publish_state(state)
+            self.done = True
+            return
+        forces = comp.step(kin)
+        self._publish_forces(self.forces_out.fill(n, forces[0], comp.tensile_steps.sum()))
+        self._publish_state(state)
+        self.step = n + 1
+
+    def tick(self):
+        if self.done:
+            return
+        idle = time.monotonic() - self.last
+        if idle < lockstep.SLICE:
+            return
+        limit = self.params["step_timeout"] + (0.0 if self.started else self.params["match_timeout"])
+        bridges = self.sub_kin.get_publisher_count()
+        self.seen_bridge = self.seen_bridge or bridges > 0
+        if self.seen_bridge and bridges == 0:
+            self.fail(f"vehicle {self.vehicle_id}: the bridge went away while this vehicle waited for step {self.step}")
+        elif idle > limit:
+            self.fail(f"vehicle {self.vehicle_id}: no kinematics for step {self.step} from the bridge within {limit:g} s")
+
+    def fail(self, text):
+        self.error = text
+        self.done = True
+        self.get_logger().error(text)
+
+    def finish(self, timeout=5.0):
+        from rclpy.duration import Duration
+        for pub in (self.pub_forces, self.pub_state):
+            pub.wait_for_all_acked(Duration(seconds=timeout))
+
+    def run(self, loop=None):
+        loop = loop or lockstep.Loop(self.context, [self])
+        c0 = None
+
+        def tick():
+            nonlocal c0
+            if c0 is None and self.started:
+                c0 = time.process_time()
+            self.tick()
+        loop.spin_until(lambda: self.done, tick=tick)
+        if c0 is not None and self.step:
+            self.get_logger().info(f"{self.step} steps, cpu {1e6 * (time.process_time() - c0) / self.step:.0f} us/step")
+        if not self.context.ok():
+            raise LockstepError(f"vehicle {self.vehicle_id}: shut down at step {self.step}")
+        self.finish()
+        if self.error:
+            raise LockstepError(self.error)
+
+
+def main(args=None):
+    if _wants_help(args, __doc__, "vehicle_node"):
+        return 0
+    sys.exit(run_node(VehicleNode, "vehicle_node", args))
