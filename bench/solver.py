@@ -22,12 +22,17 @@ from bridge_sim.config import load_scenario  # noqa: E402
 from bridge_sim.units import quantity  # noqa: E402
 
 
-def time_engine(scenario, speeds, coupling_mode):
+def time_engine(scenario, speeds, coupling_mode, both_ics=False):
+    """Run-steps/s of one integration batch: the speeds (with the scenario's last initial condition,
+    or with each of its initial conditions when both_ics) integrated together."""
     scenario.solver.coupling = coupling_mode
     scenario.outputs.history = False
+    ics = scenario.initial_conditions if both_ics else scenario.initial_conditions[-1:]
+    cases = [(v, ic) for ic in ics for v in speeds]
+    speeds = [v for v, _ in cases]
     case = coupling.setup(scenario, speeds)
     t0 = time.perf_counter()
-    results = analysis.simulate(scenario, list(speeds), [f"{v:.3f}" for v in speeds], scenario.initial_conditions[-1])
+    results = analysis.simulate(scenario, speeds, [f"{v:.3f}" for v in speeds], [ic for _, ic in cases])
     wall = time.perf_counter() - t0
     steps = sum(r.n_steps for r in results)
     return steps / wall, wall, steps, case.dt, int(case.n_steps.max())
@@ -93,8 +98,10 @@ def main():
                                  [quantity(f"{m} mph", "speed") for m in (30, 40, 50, 60, 70)], "partitioned"),
                                 ("bridge_sim partitioned, 61 speeds batched (20-80 mph)",
                                  [quantity(f"{m} mph", "speed") for m in range(20, 81)], "partitioned"),
+                                ("bridge_sim partitioned, 61 speeds x 2 initial conditions batched",
+                                 [quantity(f"{m} mph", "speed") for m in range(20, 81)], "partitioned2"),
                                 ("bridge_sim monolithic (eq. 6), 1 speed", [v50], "monolithic")):
-        rate, wall, steps, dt, n = time_engine(load_scenario(SCENARIO), speeds, mode)
+        rate, wall, steps, dt, n = time_engine(load_scenario(SCENARIO), speeds, mode.rstrip("2"), mode.endswith("2"))
         rows.append((label, rate, wall, steps))
         if label.endswith("1 speed") and mode == "partitioned":
             dt50, n50 = dt, n

@@ -2,6 +2,7 @@
 from dataclasses import dataclass, field
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from . import coupling
 from .errors import InputError
@@ -66,6 +67,7 @@ def simulate(scenario, speeds=None, labels=None, ic=None, model=None, progress=N
     speeds = list(scenario.speeds if speeds is None else speeds)
     labels = list(scenario.speed_labels if labels is None else labels)
     ic = scenario.initial_conditions[0] if ic is None else ic
+    ics = list(ic) if isinstance(ic, (list, tuple)) else [ic] * len(speeds)   # one per case, or shared
     case = coupling.setup(scenario, speeds, model=model)
     model = case.model
     msel, jsel = selection(model, scenario)
@@ -78,13 +80,14 @@ def simulate(scenario, speeds=None, labels=None, ic=None, model=None, progress=N
         batches = [coupling.CaseSetup(model, case.fleet, case.layout, case.dt, case.n_steps[i:i + 1],
                                       case.speeds[i:i + 1], case.entry_x, case.travel) for i in range(len(speeds))]
     results = []
-    for b in batches:
+    for k, b in enumerate(batches):
         rec = coupling.Recorder(model, b.speeds.size, int(b.n_steps.max()), msel, jsel, out.history,
                                 case.fleet, out.vehicle_history)
         run = coupling.run_partitioned if scenario.solver.coupling == "partitioned" else coupling.run_monolithic
-        tensile = run(b, scenario, ic, rec, progress)
+        with threadpool_limits(1):            # small matrices: BLAS threads only contend
+            tensile = run(b, scenario, ics if b is case else ics[k], rec, progress)
         for s in range(b.speeds.size):
-            i = speeds.index(b.speeds[s]) if b is not case else s
+            i = s if b is case else k
             dyn = {k: v[s] for k, v in rec.env.items()}
             imp = {}
             for what in ("member", "joint"):
@@ -102,7 +105,7 @@ def simulate(scenario, speeds=None, labels=None, ic=None, model=None, progress=N
                     hist["vehicle_state"] = rec.body[:ns, s].copy()
                     hist["contact_force"] = rec.contact[:ns, s].copy()
                     hist["vehicle_ids"] = list(case.fleet.ids)
-            results.append(CaseResult(float(b.speeds[s]), labels[i], ic.name, case.dt, int(b.n_steps[s]),
+            results.append(CaseResult(float(b.speeds[s]), labels[i], ics[i].name, case.dt, int(b.n_steps[s]),
                                       model.member_ids, model.member_kinds, model.member_planes, model.joint_ids,
                                       model.joint_planes, model.stress_divisor, static, dyn, imp,
                                       int(tensile[s].sum()), int((tensile[s] > 0).sum()), hist))

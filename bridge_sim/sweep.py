@@ -15,34 +15,31 @@ from .errors import InputError, SimulationError
 
 
 def plan(scenario, batch_size=None, workers=1):
-    """List of batches: (ic index, [speed indices])."""
-    n = len(scenario.speeds)
+    """Batches of cases [(ic index, speed index), ...]: speeds of similar step counts together,
+    initial conditions mixed (one integration serves them all)."""
+    cases = [(ic, i) for i in range(len(scenario.speeds)) for ic in range(len(scenario.initial_conditions))]
     if batch_size is None:
-        batch_size = max(1, -(-n // max(1, workers)))       # spread speeds over workers
-    batches = []
-    for ic in range(len(scenario.initial_conditions)):
-        for i in range(0, n, batch_size):
-            batches.append((ic, list(range(i, min(n, i + batch_size)))))
-    return batches
+        batch_size = max(1, -(-len(cases) // max(1, workers)))       # spread cases over workers
+    return [cases[i:i + batch_size] for i in range(0, len(cases), batch_size)]
 
 
-def run_batch(scenario_path, ic_index, speed_indices, overrides=None, history_dir=None, history_format="npz"):
-    """Worker entry point (top level, so it pickles): returns [(speed index, CaseResult)]."""
+def run_batch(scenario_path, cases, overrides=None, history_dir=None, history_format="npz"):
+    """Worker entry point (top level, so it pickles): returns [((ic, speed index), CaseResult)]."""
     from . import analysis
     from .config import load_scenario
     from .results import write_history
     scenario = load_scenario(scenario_path)
     apply_overrides(scenario, overrides)
-    speeds = [scenario.speeds[i] for i in speed_indices]
-    labels = [scenario.speed_labels[i] for i in speed_indices]
-    ic = scenario.initial_conditions[ic_index]
-    results = analysis.simulate(scenario, speeds, labels, ic)
+    speeds = [scenario.speeds[i] for _, i in cases]
+    labels = [scenario.speed_labels[i] for _, i in cases]
+    ics = [scenario.initial_conditions[ic] for ic, _ in cases]
+    results = analysis.simulate(scenario, speeds, labels, ics)
     out = []
-    for i, r in zip(speed_indices, results):
+    for key, r in zip(cases, results):
         if history_dir is not None:
             write_history(history_dir, r, scenario.outputs.units, history_format)
         r.history = {}                      # written by the worker; do not ship it back
-        out.append((i, r))
+        out.append((tuple(key), r))
     return out
 
 
@@ -69,63 +66,63 @@ def sweep(scenario, scenario_path, workers=None, scheduler=None, batch_size=None
     bar = tqdm(total=len(entries), desc="cases", unit="case", disable=not progress, leave=True)
     args = dict(overrides=overrides, history_dir=history_dir, history_format=history_format)
 
-    def done(ic, out):
-        for i, r in out:
-            entries[(ic, i)]["result"] = r
+    def done(out):
+        for key, r in out:
+            entries[key]["result"] = r
         bar.update(len(out))
 
-    def fail(ic, i, exc):
-        entries[(ic, i)]["error"] = _describe(exc)
+    def fail(key, exc):
+        entries[key]["error"] = _describe(exc)
         bar.update(1)
-        bar.write(f"case {entries[(ic, i)]['label']} / {entries[(ic, i)]['ic']} failed: {_describe(exc)}")
+        bar.write(f"case {entries[key]['label']} / {entries[key]['ic']} failed: {_describe(exc)}")
 
     if scheduler:
         _run_dask(scheduler, scenario_path, batches, args, done, fail)
     elif workers == 1:
-        for ic, idx in batches:
-            _serial(scenario_path, ic, idx, args, done, fail)
+        for cases in batches:
+            _serial(scenario_path, cases, args, done, fail)
     else:
         _run_pool(workers, scenario_path, batches, args, done, fail)
     bar.close()
     return [entries[k] for k in sorted(entries)]
 
 
-def _serial(path, ic, idx, args, done, fail):
+def _serial(path, cases, args, done, fail):
     try:
-        done(ic, run_batch(path, ic, idx, **args))
+        done(run_batch(path, cases, **args))
     except Exception as exc:
-        if len(idx) == 1:
-            fail(ic, idx[0], exc)
+        if len(cases) == 1:
+            fail(tuple(cases[0]), exc)
             return
-        for i in idx:                       # isolate the failing case(s)
+        for c in cases:                     # isolate the failing case(s)
             try:
-                done(ic, run_batch(path, ic, [i], **args))
+                done(run_batch(path, [c], **args))
             except Exception as exc1:
-                fail(ic, i, exc1)
+                fail(tuple(c), exc1)
 
 
 def _run_pool(workers, path, batches, args, done, fail):
-    pending = [(ic, idx, 0) for ic, idx in batches]
+    pending = [(cases, 0) for cases in batches]
     while pending:
         retry = []
         try:
             with ProcessPoolExecutor(max_workers=workers) as pool:
-                futures = {pool.submit(run_batch, path, ic, idx, **args): (ic, idx, tries) for ic, idx, tries in pending}
-                for fut, (ic, idx, tries) in futures.items():
+                futures = {pool.submit(run_batch, path, cases, **args): (cases, tries) for cases, tries in pending}
+                for fut, (cases, tries) in futures.items():
                     try:
-                        done(ic, fut.result())
+                        done(fut.result())
                     except BrokenProcessPool as exc:
                         # a worker died: every unfinished batch of this pool is retried case by case, once
                         if tries >= 1:
-                            for i in idx:
-                                fail(ic, i, RuntimeError(f"worker died twice running this case ({exc})"))
+                            for c in cases:
+                                fail(tuple(c), RuntimeError(f"worker died twice running this case ({exc})"))
                         else:
-                            retry += [(ic, [i], tries + 1) for i in idx]
+                            retry += [([c], tries + 1) for c in cases]
                     except Exception as exc:
-                        if len(idx) == 1:
-                            fail(ic, idx[0], exc)
+                        if len(cases) == 1:
+                            fail(tuple(cases[0]), exc)
                         else:
-                            retry += [(ic, [i], tries) for i in idx]
+                            retry += [([c], tries) for c in cases]
         except BrokenProcessPool:
             pass
         pending = retry
@@ -135,24 +132,21 @@ def _run_dask(address, path, batches, args, done, fail):
     from distributed import Client, as_completed
     client = Client(address)
     try:
-        futures = {}
-        for ic, idx in batches:
-            f = client.submit(run_batch, path, ic, idx, **args, retries=1, pure=False)
-            futures[f] = (ic, idx)
+        futures = {client.submit(run_batch, path, cases, **args, retries=1, pure=False): cases for cases in batches}
         for f in as_completed(list(futures)):
-            ic, idx = futures[f]
+            cases = futures[f]
             try:
-                done(ic, f.result())
+                done(f.result())
             except Exception as exc:
-                if len(idx) == 1:
-                    fail(ic, idx[0], exc)
+                if len(cases) == 1:
+                    fail(tuple(cases[0]), exc)
                     continue
-                for i in idx:
-                    g = client.submit(run_batch, path, ic, [i], **args, retries=1, pure=False)
+                for c in cases:             # isolate the failing case(s)
+                    g = client.submit(run_batch, path, [c], **args, retries=1, pure=False)
                     try:
-                        done(ic, g.result())
+                        done(g.result())
                     except Exception as exc1:
-                        fail(ic, i, exc1)
+                        fail(tuple(c), exc1)
     finally:
         client.close()
 

@@ -168,8 +168,9 @@ class VehicleComponent:
         self.Bk = (E[:, None, :] * (fleet.G * fleet.k[:, None]).T[None]).reshape(V * 3, nw).T
         self.Bc = (E[:, None, :] * (fleet.G * fleet.c[:, None]).T[None]).reshape(V * 3, nw).T
         self.Gbig = (E[:, None, :] * fleet.G.T[None]).reshape(V * 3, nw).T     # z (S, n_w) = q (S, V*3) @ Gbig^T
-        ic = initial_condition
-        self.ic = np.array([ic.bounce, ic.pitch, ic.roll]) if ic is not None else np.zeros(3)
+        # one initial condition for every case, or one per case (a batch may mix them)
+        ics = initial_condition if isinstance(initial_condition, (list, tuple)) else [initial_condition] * S
+        self.ic = np.array([[0.0, 0.0, 0.0] if c is None else [c.bounce, c.pitch, c.roll] for c in ics])   # (S, 3)
         self.entry_x = entry_x             # (x at span start for forward, x at span end for reverse)
         self.entered = np.zeros((S, V), bool)
         self.entry_step = entry_steps(layout, self.speeds, dt, entry_x)
@@ -198,10 +199,11 @@ class VehicleComponent:
         if not new.any():
             return
         self.entered |= new
-        if not self.ic.any():
+        new &= self.ic.any(axis=1)[:, None]          # cases without initial conditions are left untouched
+        if not new.any():
             return
         mask = (new[..., None] & self.fleet.active[None]).reshape(self.S, -1)
-        ic = np.tile(self.ic, self.V)
+        ic = np.tile(self.ic, (1, self.V))
         self.state[0] = np.where(mask, self.state[0] + ic, self.state[0])
         self.integ.reset_acceleration(self.state, self._body_force(w, wd), mask)
 
@@ -242,7 +244,7 @@ class VehicleComponent:
         self.speeds = self.speeds[mask]
         self.S = self.speeds.size
         self.state = [x[mask] for x in self.state]
-        for name in ("entered", "entry_step", "tensile_steps", "contact_force"):
+        for name in ("entered", "entry_step", "tensile_steps", "contact_force", "ic"):
             setattr(self, name, getattr(self, name)[mask])
         if self._sent is not None:
             self._sent = self._sent[mask]
