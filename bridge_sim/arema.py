@@ -75,3 +75,11 @@ def _near_id(jid, spec):
         except ValueError:
             pass
     return jid[1:] if jid.startswith("F") else jid
+
+
+def scenario_limits(model, scenario, steam=False):
+    """The limits a scenario's impacts are compared with. The 90 % ballasted-deck reduction is
+    applied only when the analysis models damping: R-447 §5.2 compares its undamped results
+    with the full values for the ballasted Devil's River deck."""
+    ballasted = scenario.bridge.deck == "ballasted" and scenario.damping.model != "none"
+    return member_limits(model, ballasted=ballasted, steam=steam)

@@ -95,7 +95,7 @@ def cmd_run(args):
     speeds, labels = sc.speeds[:1], sc.speed_labels[:1]
     res = analysis.simulate(sc, speeds, labels, ic)[0]
     model = BridgeModel(sc.bridge, condense=sc.solver.condense)
-    limits = arema.member_limits(model)
+    limits = arema.scenario_limits(model, sc)
     girder = sc.bridge.kind == "girder"
     results.write_impact_csv(out / "impact.csv", [res], sc.outputs.units, girder, limits)
     path = results.write_history(out, res, sc.outputs.units, args.format or sc.outputs.history_format)
@@ -129,7 +129,7 @@ def cmd_sweep(args):
                     history_dir=None if args.no_history or not sc.outputs.history else str(out),
                     history_format=args.format or sc.outputs.history_format, progress=not args.quiet)
     ok = [e["result"] for e in entries if "result" in e]
-    limits = arema.member_limits(model)
+    limits = arema.scenario_limits(model, sc)
     girder = sc.bridge.kind == "girder"
     results.write_impact_csv(out / "impact.csv", ok, sc.outputs.units, girder, limits)
     results.write_cases_csv(out / "cases.csv", entries, sc.outputs.units)

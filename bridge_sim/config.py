@@ -206,6 +206,7 @@ class BridgeSpec:
     report_members: list
     report_joints: list
     far_plane: dict = field(default_factory=dict)   # per-member area overrides on the far plane
+    test_max_impact: dict = field(default_factory=dict)  # field-test maximum impact (%) per member kind
 
     @property
     def deck_x(self):
@@ -328,6 +329,14 @@ def load_bridge(path):
     report = s.sub("report", default={})
     rep_m = report.ids("members", [])
     rep_j = report.ids("joints", [])
+    test_max = {}
+    if report.has("test_max_impact"):
+        tm = report.sub("test_max_impact")
+        for kind_name in list(tm.data):
+            if kind_name not in MEMBER_KINDS:
+                raise InputError(path, tm.key(kind_name), f"unknown member kind (known: {', '.join(MEMBER_KINDS)})")
+            test_max[kind_name] = float(tm.number(kind_name))
+        tm.done()
     report.done()
     fp = s.sub("far_plane", default={})
     far = {}
@@ -345,7 +354,7 @@ def load_bridge(path):
     s.raw("notes", None)
     s.done()
     return BridgeSpec(name, str(path), kind, c, joints, members, supports, deck_joints, floor_mass,
-                      stringer_spacing, deck, fjo, fmo, rep_m, rep_j, far)
+                      stringer_spacing, deck, fjo, fmo, rep_m, rep_j, far, test_max)
 
 
 # ---------------------------------------------------------------- trains

@@ -447,7 +447,7 @@ def write_report(scenario, entries, out_dir, field_tests=None, history_member=No
     # R-447 §6: results without structural damping are compared with the full AREMA values even for
     # a ballasted deck; the 90 % reduction applies only when the analysis models damping.
     reduced = scenario.bridge.deck == "ballasted" and scenario.damping.model != "none"
-    limits = arema.member_limits(model, ballasted=reduced)
+    limits = arema.scenario_limits(model, scenario)
     items = _items(model, msel, jsel)
     ic_specs = {c.name: c for c in scenario.initial_conditions}
 
