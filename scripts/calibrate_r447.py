@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
 """Calibrate the R-447 bridge models (Priest River, Devil's River) to the report's static numbers.
 
-R-447 gives the spans, panels, truss and stringer spacings (§4.1) and, for the analysis trains of
-§5, the maximum static stress of ten designated members and the maximum static deflection of the
-designated joints (Tables 3 and 5). It gives neither the truss depth, the chord curve, the member
-areas nor the axle loads of the analysis train. This script derives them from the report's numbers
+R-447 gives the spans, truss and stringer spacings (§4.1), the panels of Priest River only, and,
+for the analysis trains of §5, the maximum static stress of ten designated members and the maximum
+static deflection of the designated joints (Tables 3 and 5), and the AREA limits (Table 7). It
+gives neither the truss depth, the chord curve, Devil's River's panel layout, the member areas nor
+the axle loads of the analysis train. This script derives them from the report's numbers
 with the engine's own static pass (bridge_sim.static.static_pass), and prints the comparison.
 
 The derivation, in order:
@@ -20,11 +21,17 @@ The derivation, in order:
    verticals that are not hangers take the hangers' section).
 3. Depth (Priest River): the one depth for which node 4 deflects 0.6443 in. Nodes 2 and 6 are then
    predictions (they come out within 0.1 % of Table 3).
-4. Chord curve (Devil's River): hip height h1 at U1/U9, crown height h5 at U5 and the curve
-   y = h1 + (h5 - h1) (1 - |u|^q), u = (x - 150 ft) / 120 ft, fitted by least squares to the five
-   designated deflections and diagonal 30's reversal (-323 / +4811 psi, Table 5).
+4. Panels (Devil's River): Table 7's hanger limit, 42.8 %, is 40 - 3 L^2/1600 + 100/22 with L
+   the longer panel adjacent to the hanger's deck joint, so L = 30.51 ft (30 ft 6 in; ten equal
+   30 ft panels would give 42.86 %, printed 42.9). Every hanger (at L1, L3, ..., L9) has such a
+   panel beside it if the interior panels are 30 ft 6 in, which leaves (300 - 8 x 30.5)/2 = 28 ft
+   for each end panel: symmetric, with node 5 (L5) at midspan.
+5. Chord curve (Devil's River): hip height h1 at U1/U9, crown height h5 at U5 and the curve
+   y = h1 + (h5 - h1) (1 - |u|^q), u = (x - 150 ft) / (150 ft - x_U1), fitted by least squares on
+   the layout of step 4 to the five designated deflections and diagonal 30's reversal (-323 /
+   +4811 psi, Table 5).
 
-The parameters below are the rounded results; ``--fit`` reruns steps 1, 3 and 4 and prints what
+The parameters below are the rounded results; ``--fit`` reruns steps 1, 3, 4 and 5 and prints what
 they give, ``--write`` regenerates config/bridges/priest_river.yaml and devils_river.yaml from the
 parameters (the files say "generated"; edit this script, not them). Without options the script
 rebuilds the models from the parameters, checks that the files on disk agree, and prints the
@@ -59,7 +66,12 @@ RAIL_SPACING = 59 * IN          # wheel contact points, as the scenarios give it
 # ------------------------------------------------------------------ parameters (rounded results)
 CAR_AXLE_KIP = 60.0             # step 1: analysis car, kip per axle (240 kip car)
 PRIEST_DEPTH_FT = 32.0          # step 3
-DEVILS_CURVE = {"h1": 39.07, "h5": 51.70, "q": 2.34}   # step 4, ft, ft, exponent
+DEVILS_PANELS = (28.0, 30.5, 30.5, 30.5, 30.5)        # step 4, ft: L0-L1 .. L4-L5, mirrored about L5
+DEVILS_CURVE = {"h1": 36.57, "h5": 51.64, "q": 2.05}   # step 5, ft, ft, exponent
+# The step-5 fit on ten equal 30 ft panels (the previous calibration), kept for the comparison
+# that --fit prints: it reproduces Table 5 as well, but Table 7's hangers as 42.9.
+EQUAL_PANELS = (30.0,) * 5
+EQUAL_PANELS_CURVE = {"h1": 39.07, "h5": 51.70, "q": 2.34}
 
 # Report numbers: maximum static stress, psi (tension +), and deflection, in (down +).
 PRIEST = {
@@ -118,12 +130,16 @@ def priest_geometry(depth_ft):
     return n, joints, bottom + top + verticals + diagonals + ends
 
 
-def devils_geometry(h1, h5, q):
-    """10 panels of 30 ft, curved top chord. Members: bottom chord 1-10, then the top polygon
-    L0-U1-...-U9-L10 as 11-20 (end post 11, top chord 12-19, end post 20), verticals 21-29,
-    diagonals 30-37 (so 5, 11, 14, 21, 30 are of the kinds of Table 5 and §5.1.1 B)."""
-    xs = [30.0 * i for i in range(11)]
-    heights = [h1 + (h5 - h1) * (1 - abs((x - 150.0) / 120.0) ** q) for x in xs[1:-1]]
+def devils_geometry(h1, h5, q, panels):
+    """10 panels, symmetric: ``panels`` are L0-L1 .. L4-L5 (ft), mirrored about L5; curved top
+    chord. Members: bottom chord 1-10, then the top polygon L0-U1-...-U9-L10 as 11-20 (end post
+    11, top chord 12-19, end post 20), verticals 21-29, diagonals 30-37 (so 5, 11, 14, 21, 30 are
+    of the kinds of Table 5 and §5.1.1 B)."""
+    panels = [float(p) for p in panels]
+    if len(panels) != 5 or abs(sum(panels) - 150.0) > 1e-9 or min(panels) <= 0:
+        raise ValueError(f"Devil's River half-span panels {panels}: need five positive lengths summing to 150 ft")
+    xs = list(np.cumsum([0.0] + panels + panels[::-1]))
+    heights = [h1 + (h5 - h1) * (1 - abs((x - 150.0) / (150.0 - xs[1])) ** q) for x in xs[1:-1]]
     n, joints, bottom, top, verticals, diagonals, ends = warren(xs, heights)
     return n, joints, bottom + [ends[0]] + top + [ends[1]] + verticals + diagonals
 
@@ -217,12 +233,25 @@ def fit_depth(train):
     return brentq(miss, 20.0, 45.0, xtol=1e-4)
 
 
-def fit_curve(train):
+def hanger_panel(limit_percent=None):
+    """The panel L (ft) for which the AREA hanger limit 40 - 3 L^2/1600 + 100/S is Table 7's value."""
+    limit_percent = TABLE7["Devil's River"]["hanger"] if limit_percent is None else limit_percent
+    return float(np.sqrt((40 + 100 / DEVILS["plane_spacing"] - limit_percent) * 1600 / 3))
+
+
+def fit_panels():
+    """Step 4: interior panels of the Table 7 hanger panel, rounded to the inch; end panels the rest."""
+    interior = round(hanger_panel() * 12) / 12
+    end = (300.0 - 8 * interior) / 2
+    return (end,) + (interior,) * 4
+
+
+def fit_curve(train, panels):
     t = targets(DEVILS)
     keys = [k for k in t if k.startswith("n")] + ["m30-"]
 
     def residual(p):
-        _, model, st, _ = derive(devils_geometry(*p), train, DEVILS)
+        _, model, st, _ = derive(devils_geometry(*p, panels), train, DEVILS)
         r = results(model, st, DEVILS)
         return [(r[k] - t[k]) / t[k] for k in keys]
     x0 = [DEVILS_CURVE["h1"], DEVILS_CURVE["h5"], DEVILS_CURVE["q"]]
@@ -309,10 +338,20 @@ description: >
 DEVILS_NOTES = """
 Given by the report: span, truss and stringer spacings, deck. Everything else is chosen here and
 derived by scripts/calibrate_r447.py (run it to see the numbers):
-* Panels: ten of 30 ft. The designated nodes 2, 3, 5, 7, 8 deflect 56, 80, 100, 81, 59 % of the
-  largest (node 5): they sit at 0.2, 0.3, 0.5, 0.7, 0.8 of the span, i.e. node k is Lk of a
-  10-panel bottom chord, symmetric about node 5 (midspan). The far-plane offset 20 = 11 bottom
-  + 9 top joints, and 37 = 2 x 20 - 3 members: a determinate 10-panel Warren with verticals.
+* Panels: ten, symmetric about node 5 (midspan). The designated nodes 2, 3, 5, 7, 8 deflect 56,
+  80, 100, 81, 59 % of the largest (node 5): they sit near 0.2, 0.3, 0.5, 0.7, 0.8 of the span,
+  i.e. node k is Lk of a 10-panel bottom chord. The far-plane offset 20 = 11 bottom + 9 top
+  joints, and 37 = 2 x 20 - 3 members: a determinate 10-panel Warren with verticals.
+  The report gives no panel lengths. They are chosen to reproduce Table 7's hanger limit, 42.8 %:
+  40 - 3 L^2/1600 + 100/22 with L the longer panel beside the hanger's deck joint is 42.8 for
+  L = 30.51 ft, whereas ten equal 30 ft panels give 42.86 % (42.9). So the eight interior panels
+  are 30 ft 6 in (42.80 % for every hanger, L1 ... L9) and the two end panels take the rest,
+  28 ft 0 in: L0..L10 at 0, 28, 58.5, 89, 119.5, 150, 180.5, 211, 241.5, 272, 300 ft.
+  Refitting the chord curve (below) on this layout left the Table 5 stresses within 0.1 % (the
+  areas are re-derived) and moved the worst designated deflection from 1.51 % (node 3, equal
+  panels) to 1.86 % (node 3); see the comparison the script prints (--fit). (In a trial fit, a
+  short third panel, 30.5-30.5-28-30.5-30.5 ft to midspan, matched the deflections within 0.6 %,
+  but it is an odd truss; short end panels are the simplest layout, one free length, giving 42.8.)
 * Truss: Warren with verticals and inclined end posts; diagonals U1-L2, L2-U3, ... meet at L2,
   L4, L6, L8; the verticals at L1, L3, L5, L7, L9 are hangers, those at L2, L4, L6, L8 take the
   kinks of the curved top chord.
@@ -327,21 +366,17 @@ derived by scripts/calibrate_r447.py (run it to see the numbers):
 * Areas: one section per kind, that of the designated member of the kind (maximum static force
   under config/trains/devils_river_analysis.yaml divided by Table 5's stress); verticals that are
   not hangers take the hangers' section.
-* Top chord: y = h1 + (h5 - h1)(1 - |u|^q), u = (x - 150 ft)/120 ft, through U1..U9, with
-  h1 = 39.07 ft (U1, U9), h5 = 51.70 ft (U5, L/5.8), q = 2.34 (a little flatter than a parabola
-  at the crown): the least-squares fit of the five designated deflections and of diagonal 30's
-  reversal (-323 psi). A parabola (q = 2) fits no better than 2.1 %.
+* Top chord: y = h1 + (h5 - h1)(1 - |u|^q), u = (x - 150 ft)/(150 ft - 28 ft), through U1..U9,
+  with h1 = 36.57 ft (U1, U9), h5 = 51.64 ft (U5, L/5.8), q = 2.05 (almost a parabola): the
+  least-squares fit of the five designated deflections and of diagonal 30's reversal (-323 psi).
+  (On ten 30 ft panels the same fit gave h1 = 39.07 ft, h5 = 51.70 ft, q = 2.34.)
 * Ballasted deck (§5.2): no damping, and the ballast lumped at the deck joints with the floor:
   4.5 kip/ft in all (ballast and ties 2.8, track 0.15, steel plate, transverse beams at 2 ft 6
   in and stringers 1.05, floor beams 0.25, bracing and gussets 0.25).
 * AREA limits (Table 7). As §5.2 says, the report compares with the full (not 90 %
   ballasted-deck) values, so pass ballasted=False to bridge_sim.arema.member_limits: main members
-  16 + 600/270 + 100/22 = 22.8 %. Hangers on a 30 ft panel: 40 - 3 x 30^2/1600 + 100/22 =
-  42.86 %, i.e. 42.9, where Table 7 prints 42.8. 42.8 needs the hanger's longer adjacent panel
-  between 30.07 and 30.94 ft (e.g. end panels of 28 ft and eight of 30.5 ft). Nothing in the report
-  supports unequal panels, and they fit the Table 5 deflections slightly worse, so the panels
-  stay equal and the 0.06-point difference is left as it is (perhaps the report's rounding:
-  38.31 + 4.54 = 42.85 prints 42.8 when rounded half to even).
+  16 + 600/270 + 100/22 = 22.8 %; hangers, on the 30 ft 6 in panels, 40 - 3 x 30.5^2/1600 +
+  100/22 = 42.80 %.
 """
 
 
@@ -354,7 +389,7 @@ def write_bridges():
                        {"plane_spacing": "19 ft 4 in", "stringer_spacing": "7 ft 6 in", "mass_per_length": "1000 lb/ft", "deck": "open"},
                        (["3", "11", "15", "22", "29"], ["2", "4", "6"]), (18, 33))
     (ROOT / "config/bridges/priest_river.yaml").write_text(text)
-    gd = devils_geometry(**DEVILS_CURVE)
+    gd = devils_geometry(**DEVILS_CURVE, panels=DEVILS_PANELS)
     ad = derive(gd, train_d, DEVILS)[0]
     text = bridge_yaml(gd, ad, DEVILS_HEADER, DEVILS_NOTES,
                        {"plane_spacing": "22 ft", "stringer_spacing": "7 ft", "mass_per_length": "4500 lb/ft", "deck": "ballasted"},
@@ -397,10 +432,12 @@ def compare(info):
         unit = "psi" if k[0] == "m" else "in"
         print(f"  {label:32s}{ref:>10.4g}{ours[k]:>10.4g} {unit:3s}{d:>+7.2f}")
     lim = member_limits(model, ballasted=False)
+    hang = np.array(model.member_kinds) == "hanger"
     print("  AREA limit, % (Table 7 | model):  " + ", ".join(
         f"{kind.replace('_', ' ')} {TABLE7[info['name']][kind]} | {100 * lim[model.member_kinds.index(kind)]:.2f}"
         if kind != "hanger" else
         f"hanger {TABLE7[info['name']][kind]} | {100 * lim[model.member_ids.index(next(m for m, kd in info['kinds'].items() if kd == 'hanger'))]:.2f}"
+        f" (all {np.sum(hang)}: {100 * lim[hang].min():.3f}-{100 * lim[hang].max():.3f})"
         for kind in TABLE7[info["name"]]))
     mass = model.joint_mass.sum()
     steel = sum(m.density * m.A * np.hypot(*np.subtract(*[(j.x, j.y) for j in sc.bridge.joints if j.id in (m.start, m.end)]))
@@ -431,13 +468,25 @@ def main(argv=None):
               f"{PRIEST['stress']['22'] * (lambda f: f[1][21] / f[0][21])(derive(priest_geometry(PRIEST_DEPTH_FT), with_car(train_p, 65.5), PRIEST)[3]):.1f} psi")
         depth = fit_depth(train_p)
         print(f"step 3: Priest River depth for node 4 = 0.6443 in: {depth:.3f} ft (used: {PRIEST_DEPTH_FT})")
-        h1, h5, q = fit_curve(train_d)
-        print(f"step 4: Devil's River chord: h1 = {h1:.3f} ft, h5 = {h5:.3f} ft, q = {q:.3f} (used: {DEVILS_CURVE})")
+        panels = fit_panels()
+        print(f"step 4: Devil's River panel for Table 7's hanger limit {TABLE7[DEVILS['name']]['hanger']} %: "
+              f"{hanger_panel():.3f} ft; half-span panels {', '.join(f'{p:g}' for p in panels)} ft (used: "
+              f"{', '.join(f'{p:g}' for p in DEVILS_PANELS)})")
+        h1, h5, q = fit_curve(train_d, DEVILS_PANELS)
+        print(f"step 5: Devil's River chord: h1 = {h1:.3f} ft, h5 = {h5:.3f} ft, q = {q:.3f} (used: {DEVILS_CURVE})")
+        for label, geom in (("these panels", devils_geometry(**DEVILS_CURVE, panels=DEVILS_PANELS)),
+                            ("ten equal 30 ft panels", devils_geometry(**EQUAL_PANELS_CURVE, panels=EQUAL_PANELS))):
+            _, model, st, _ = derive(geom, train_d, DEVILS)
+            r, t = results(model, st, DEVILS), targets(DEVILS)
+            worst = {c: max(abs(r[k] - t[k]) / abs(t[k]) * 100 for k in t if k[0] == c) for c in "mn"}
+            hangers = 100 * member_limits(model, ballasted=False)[np.array(model.member_kinds) == "hanger"]
+            print(f"        {label}: stresses within {worst['m']:.2f} %, deflections within {worst['n']:.2f} %, "
+                  f"hanger limits {hangers.min():.3f}-{hangers.max():.3f} %")
     if args.write:
         write_bridges()
         print("wrote config/bridges/priest_river.yaml and config/bridges/devils_river.yaml")
     for info, geom, train in ((PRIEST, priest_geometry(PRIEST_DEPTH_FT), train_p),
-                              (DEVILS, devils_geometry(**DEVILS_CURVE), train_d)):
+                              (DEVILS, devils_geometry(**DEVILS_CURVE, panels=DEVILS_PANELS), train_d)):
         problems = check_file(info, geom, train)
         if problems:
             print(f"config/bridges/{info['scenario']}.yaml differs from the calibration: {'; '.join(problems[:5])} "

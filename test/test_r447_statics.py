@@ -11,9 +11,12 @@
 * An independent method-of-sections pass over the parallel-chord Priest River truss, written
   here, gives the same member force envelopes as the engine's static pass.
 * Table 7: bridge_sim.arema.member_limits gives the AREA column for the designated member kinds,
-  to one decimal, except the Devil's River hangers (42.9 for Table 7's 42.8; see the bridge file).
+  to one decimal, and 42.8 % for every Devil's River hanger. That needs the Devil's River panel
+  layout calibrated for it (30 ft 6 in interior panels, 28 ft end panels): ten equal 30 ft panels
+  would give 42.86 % (42.9), which is asserted too.
 """
 import importlib.util
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -50,6 +53,14 @@ TABLES = {
     },
 }
 TOL = 0.02
+
+
+@lru_cache(maxsize=None)
+def _calibration():
+    spec = importlib.util.spec_from_file_location("calibrate_r447", ROOT / "scripts" / "calibrate_r447.py")
+    cal = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cal)
+    return cal
 
 
 @pytest.fixture(scope="module", params=sorted(TABLES))
@@ -186,34 +197,58 @@ def test_arema_limits_match_table7(bridge):
     name, sc, model, st = bridge
     ours = _table7(model, name, ballasted=False)
     for kind, ref in TABLES[name]["table7"].items():
-        if name == "devils_river" and kind == "hanger":
-            continue                                            # see the next two tests
         assert round(ours[kind], 1) == ref, f"{name} {kind}"
+    # Every hanger, near and far plane, carries a deck joint and has Table 7's value.
+    lim = member_limits(model, ballasted=False)
+    hangers = [k for k, kind in enumerate(model.member_kinds) if kind == "hanger"]
+    assert len(hangers) == {"priest_river": 8, "devils_river": 10}[name]
+    deck = set(model.spec.deck_joints)
+    far = int(model.spec.far_joint_offset)
+    for k in hangers:
+        ends = {model.member_start[k], model.member_end[k]}
+        assert {str(int(j) - far) if int(j) > far else j for j in ends} & deck, model.member_ids[k]
+        assert round(100 * lim[k], 1) == TABLES[name]["table7"]["hanger"], f"{name} member {model.member_ids[k]}"
 
 
-def test_devils_river_hanger_limit_on_30_ft_panels():
+def test_devils_river_hanger_limit_table7():
+    """42.8 % (Table 7) is 40 - 3 L^2/1600 + 100/S (S = 22 ft) with L the longer panel beside the
+    hanger's deck joint: member 21 (U1-L1) and its far twin 58 hang L1, between the 28 ft end panel
+    and the first 30.5 ft interior panel."""
     sc = load_scenario(ROOT / "config" / "scenarios" / "devils_river.yaml")
     model = BridgeModel(sc.bridge)
     assert sc.bridge.deck == "ballasted"
-    # Closed form, full values (§5.2): 40 - 3 L^2/1600 with L = 30 ft, plus 100/S with S = 22 ft.
-    assert _table7(model, "devils_river", ballasted=False)["hanger"] == pytest.approx(40 - 3 * 30**2 / 1600 + 100 / 22, abs=1e-9)
+    x = {j.id: j.x / FT for j in sc.bridge.joints}
+    assert [x[j] for j in sc.bridge.deck_joints] == pytest.approx([0, 28, 58.5, 89, 119.5, 150, 180.5, 211, 241.5, 272, 300], abs=1e-9)
+    lim = member_limits(model, ballasted=False)
+    for mid in ("21", "58"):
+        k = model.member_ids.index(mid)
+        assert model.member_kinds[k] == "hanger"
+        assert {model.member_start[k], model.member_end[k]} & {"1", "21"}          # L1, near or far
+        assert 100 * lim[k] == pytest.approx(40 - 3 * 30.5**2 / 1600 + 100 / 22, abs=1e-9)
+        assert round(100 * lim[k], 1) == 42.8
     # With the 90 % ballasted-deck reduction the main members would be 20.9, not Table 7's 22.8.
     assert round(_table7(model, "devils_river", ballasted=None)["bottom_chord"], 1) == 20.9
 
 
-@pytest.mark.xfail(strict=True, reason="Table 7 prints 42.8 %; equal 30 ft panels give 42.86 % (42.9); "
-                                        "see config/bridges/devils_river.yaml notes")
-def test_devils_river_hanger_limit_table7():
-    sc = load_scenario(ROOT / "config" / "scenarios" / "devils_river.yaml")
-    assert round(_table7(BridgeModel(sc.bridge), "devils_river", ballasted=False)["hanger"], 1) == 42.8
+def test_devils_river_hanger_limit_on_30_ft_panels():
+    """The report's inconsistency: ten equal 30 ft panels, the obvious layout of a 300 ft span,
+    give 38.3125 + 4.5455 = 42.858 % for the hangers, which rounds to 42.9, not Table 7's 42.8."""
+    cal = _calibration()
+    geom = cal.devils_geometry(**cal.EQUAL_PANELS_CURVE, panels=cal.EQUAL_PANELS)
+    model = BridgeModel(cal.make_spec(geom, np.full(len(geom[2]), IN * IN), cal.DEVILS))
+    assert np.diff(model.deck_x) / FT == pytest.approx([30.0] * 10, abs=1e-9)
+    lim = 100 * member_limits(model, ballasted=False)
+    hangers = lim[np.array(model.member_kinds) == "hanger"]
+    assert hangers.size == 10
+    assert hangers == pytest.approx(40 - 3 * 30**2 / 1600 + 100 / 22, abs=1e-9)
+    assert hangers[0] == pytest.approx(42.857955, abs=1e-6)
+    assert round(float(hangers[0]), 1) == 42.9
 
 
 def test_bridge_files_are_the_calibration():
     """The bridge files are what scripts/calibrate_r447.py derives from its parameters."""
-    spec = importlib.util.spec_from_file_location("calibrate_r447", ROOT / "scripts" / "calibrate_r447.py")
-    cal = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(cal)
+    cal = _calibration()
     tp = load_train(ROOT / "config" / "trains" / "priest_river_analysis.yaml")
     td = load_train(ROOT / "config" / "trains" / "devils_river_analysis.yaml")
     assert cal.check_file(cal.PRIEST, cal.priest_geometry(cal.PRIEST_DEPTH_FT), tp) == []
-    assert cal.check_file(cal.DEVILS, cal.devils_geometry(**cal.DEVILS_CURVE), td) == []
+    assert cal.check_file(cal.DEVILS, cal.devils_geometry(**cal.DEVILS_CURVE, panels=cal.DEVILS_PANELS), td) == []

@@ -7,10 +7,20 @@ description: >
 notes: |
   Given by the report: span, truss and stringer spacings, deck. Everything else is chosen here and
   derived by scripts/calibrate_r447.py (run it to see the numbers):
-  * Panels: ten of 30 ft. The designated nodes 2, 3, 5, 7, 8 deflect 56, 80, 100, 81, 59 % of the
-    largest (node 5): they sit at 0.2, 0.3, 0.5, 0.7, 0.8 of the span, i.e. node k is Lk of a
-    10-panel bottom chord, symmetric about node 5 (midspan). The far-plane offset 20 = 11 bottom
-    + 9 top joints, and 37 = 2 x 20 - 3 members: a determinate 10-panel Warren with verticals.
+  * Panels: ten, symmetric about node 5 (midspan). The designated nodes 2, 3, 5, 7, 8 deflect 56,
+    80, 100, 81, 59 % of the largest (node 5): they sit near 0.2, 0.3, 0.5, 0.7, 0.8 of the span,
+    i.e. node k is Lk of a 10-panel bottom chord. The far-plane offset 20 = 11 bottom + 9 top
+    joints, and 37 = 2 x 20 - 3 members: a determinate 10-panel Warren with verticals.
+    The report gives no panel lengths. They are chosen to reproduce Table 7's hanger limit, 42.8 %:
+    40 - 3 L^2/1600 + 100/22 with L the longer panel beside the hanger's deck joint is 42.8 for
+    L = 30.51 ft, whereas ten equal 30 ft panels give 42.86 % (42.9). So the eight interior panels
+    are 30 ft 6 in (42.80 % for every hanger, L1 ... L9) and the two end panels take the rest,
+    28 ft 0 in: L0..L10 at 0, 28, 58.5, 89, 119.5, 150, 180.5, 211, 241.5, 272, 300 ft.
+    Refitting the chord curve (below) on this layout left the Table 5 stresses within 0.1 % (the
+    areas are re-derived) and moved the worst designated deflection from 1.51 % (node 3, equal
+    panels) to 1.86 % (node 3); see the comparison the script prints (--fit). (In a trial fit, a
+    short third panel, 30.5-30.5-28-30.5-30.5 ft to midspan, matched the deflections within 0.6 %,
+    but it is an odd truss; short end panels are the simplest layout, one free length, giving 42.8.)
   * Truss: Warren with verticals and inclined end posts; diagonals U1-L2, L2-U3, ... meet at L2,
     L4, L6, L8; the verticals at L1, L3, L5, L7, L9 are hangers, those at L2, L4, L6, L8 take the
     kinks of the curved top chord.
@@ -25,84 +35,80 @@ notes: |
   * Areas: one section per kind, that of the designated member of the kind (maximum static force
     under config/trains/devils_river_analysis.yaml divided by Table 5's stress); verticals that are
     not hangers take the hangers' section.
-  * Top chord: y = h1 + (h5 - h1)(1 - |u|^q), u = (x - 150 ft)/120 ft, through U1..U9, with
-    h1 = 39.07 ft (U1, U9), h5 = 51.70 ft (U5, L/5.8), q = 2.34 (a little flatter than a parabola
-    at the crown): the least-squares fit of the five designated deflections and of diagonal 30's
-    reversal (-323 psi). A parabola (q = 2) fits no better than 2.1 %.
+  * Top chord: y = h1 + (h5 - h1)(1 - |u|^q), u = (x - 150 ft)/(150 ft - 28 ft), through U1..U9,
+    with h1 = 36.57 ft (U1, U9), h5 = 51.64 ft (U5, L/5.8), q = 2.05 (almost a parabola): the
+    least-squares fit of the five designated deflections and of diagonal 30's reversal (-323 psi).
+    (On ten 30 ft panels the same fit gave h1 = 39.07 ft, h5 = 51.70 ft, q = 2.34.)
   * Ballasted deck (§5.2): no damping, and the ballast lumped at the deck joints with the floor:
     4.5 kip/ft in all (ballast and ties 2.8, track 0.15, steel plate, transverse beams at 2 ft 6
     in and stringers 1.05, floor beams 0.25, bracing and gussets 0.25).
   * AREA limits (Table 7). As §5.2 says, the report compares with the full (not 90 %
     ballasted-deck) values, so pass ballasted=False to bridge_sim.arema.member_limits: main members
-    16 + 600/270 + 100/22 = 22.8 %. Hangers on a 30 ft panel: 40 - 3 x 30^2/1600 + 100/22 =
-    42.86 %, i.e. 42.9, where Table 7 prints 42.8. 42.8 needs the hanger's longer adjacent panel
-    between 30.07 and 30.94 ft (e.g. end panels of 28 ft and eight of 30.5 ft). Nothing in the report
-    supports unequal panels, and they fit the Table 5 deflections slightly worse, so the panels
-    stay equal and the 0.06-point difference is left as it is (perhaps the report's rounding:
-    38.31 + 4.54 = 42.85 prints 42.8 when rounded half to even).
+    16 + 600/270 + 100/22 = 22.8 %; hangers, on the 30 ft 6 in panels, 40 - 3 x 30.5^2/1600 +
+    100/22 = 42.80 %.
 kind: truss
 plane_spacing: "22 ft"
 floor: {stringer_spacing: "7 ft", mass_per_length: "4500 lb/ft", deck: ballasted}
 material: {E: "29000 ksi", density: "490 lb/ft^3"}
 joints:
-  - {id: 1, x: "30 ft", y: "0 ft"}              # L1
-  - {id: 2, x: "60 ft", y: "0 ft"}              # L2
-  - {id: 3, x: "90 ft", y: "0 ft"}              # L3
-  - {id: 4, x: "120 ft", y: "0 ft"}             # L4
+  - {id: 1, x: "28 ft", y: "0 ft"}              # L1
+  - {id: 2, x: "58.5 ft", y: "0 ft"}            # L2
+  - {id: 3, x: "89 ft", y: "0 ft"}              # L3
+  - {id: 4, x: "119.5 ft", y: "0 ft"}           # L4
   - {id: 5, x: "150 ft", y: "0 ft"}             # L5
-  - {id: 6, x: "180 ft", y: "0 ft"}             # L6
-  - {id: 7, x: "210 ft", y: "0 ft"}             # L7
-  - {id: 8, x: "240 ft", y: "0 ft"}             # L8
-  - {id: 9, x: "270 ft", y: "0 ft"}             # L9
-  - {id: 10, x: "30 ft", y: "39.07 ft"}         # U1
-  - {id: 11, x: "60 ft", y: "45.26 ft"}         # U2
-  - {id: 12, x: "90 ft", y: "49.21 ft"}         # U3
-  - {id: 13, x: "120 ft", y: "51.21 ft"}        # U4
-  - {id: 14, x: "150 ft", y: "51.7 ft"}         # U5
-  - {id: 15, x: "180 ft", y: "51.21 ft"}        # U6
-  - {id: 16, x: "210 ft", y: "49.21 ft"}        # U7
-  - {id: 17, x: "240 ft", y: "45.26 ft"}        # U8
-  - {id: 18, x: "270 ft", y: "39.07 ft"}        # U9
+  - {id: 6, x: "180.5 ft", y: "0 ft"}           # L6
+  - {id: 7, x: "211 ft", y: "0 ft"}             # L7
+  - {id: 8, x: "241.5 ft", y: "0 ft"}           # L8
+  - {id: 9, x: "272 ft", y: "0 ft"}             # L9
+  - {id: 10, x: "28 ft", y: "36.57 ft"}         # U1
+  - {id: 11, x: "58.5 ft", y: "43.28 ft"}       # U2
+  - {id: 12, x: "89 ft", y: "48 ft"}            # U3
+  - {id: 13, x: "119.5 ft", y: "50.76 ft"}      # U4
+  - {id: 14, x: "150 ft", y: "51.64 ft"}        # U5
+  - {id: 15, x: "180.5 ft", y: "50.76 ft"}      # U6
+  - {id: 16, x: "211 ft", y: "48 ft"}           # U7
+  - {id: 17, x: "241.5 ft", y: "43.28 ft"}      # U8
+  - {id: 18, x: "272 ft", y: "36.57 ft"}        # U9
   - {id: 19, x: "0 ft", y: "0 ft"}              # L0
   - {id: 20, x: "300 ft", y: "0 ft"}            # L10
 members:
-  - {id: 1, start: 19, end: 1, area: "86.90 in^2", kind: bottom_chord}              # L0-L1
-  - {id: 2, start: 1, end: 2, area: "86.90 in^2", kind: bottom_chord}               # L1-L2
-  - {id: 3, start: 2, end: 3, area: "86.90 in^2", kind: bottom_chord}               # L2-L3
-  - {id: 4, start: 3, end: 4, area: "86.90 in^2", kind: bottom_chord}               # L3-L4
-  - {id: 5, start: 4, end: 5, area: "86.90 in^2", kind: bottom_chord}               # L4-L5
-  - {id: 6, start: 5, end: 6, area: "86.90 in^2", kind: bottom_chord}               # L5-L6
-  - {id: 7, start: 6, end: 7, area: "86.90 in^2", kind: bottom_chord}               # L6-L7
-  - {id: 8, start: 7, end: 8, area: "86.90 in^2", kind: bottom_chord}               # L7-L8
-  - {id: 9, start: 8, end: 9, area: "86.90 in^2", kind: bottom_chord}               # L8-L9
-  - {id: 10, start: 9, end: 20, area: "86.90 in^2", kind: bottom_chord}             # L9-L10
-  - {id: 11, start: 19, end: 10, area: "93.40 in^2", kind: end_post}                # L0-U1
-  - {id: 12, start: 10, end: 11, area: "94.66 in^2", kind: top_chord}               # U1-U2
-  - {id: 13, start: 11, end: 12, area: "94.66 in^2", kind: top_chord}               # U2-U3
-  - {id: 14, start: 12, end: 13, area: "94.66 in^2", kind: top_chord}               # U3-U4
-  - {id: 15, start: 13, end: 14, area: "94.66 in^2", kind: top_chord}               # U4-U5
-  - {id: 16, start: 14, end: 15, area: "94.66 in^2", kind: top_chord}               # U5-U6
-  - {id: 17, start: 15, end: 16, area: "94.66 in^2", kind: top_chord}               # U6-U7
-  - {id: 18, start: 16, end: 17, area: "94.66 in^2", kind: top_chord}               # U7-U8
-  - {id: 19, start: 17, end: 18, area: "94.66 in^2", kind: top_chord}               # U8-U9
-  - {id: 20, start: 18, end: 20, area: "93.40 in^2", kind: end_post}                # U9-L10
-  - {id: 21, start: 10, end: 1, area: "36.10 in^2", kind: hanger}                   # U1-L1
-  - {id: 22, start: 11, end: 2, area: "36.10 in^2", kind: vertical}                 # U2-L2
-  - {id: 23, start: 12, end: 3, area: "36.10 in^2", kind: hanger}                   # U3-L3
-  - {id: 24, start: 13, end: 4, area: "36.10 in^2", kind: vertical}                 # U4-L4
-  - {id: 25, start: 14, end: 5, area: "36.10 in^2", kind: hanger}                   # U5-L5
-  - {id: 26, start: 15, end: 6, area: "36.10 in^2", kind: vertical}                 # U6-L6
-  - {id: 27, start: 16, end: 7, area: "36.10 in^2", kind: hanger}                   # U7-L7
-  - {id: 28, start: 17, end: 8, area: "36.10 in^2", kind: vertical}                 # U8-L8
-  - {id: 29, start: 18, end: 9, area: "36.10 in^2", kind: hanger}                   # U9-L9
-  - {id: 30, start: 10, end: 2, area: "45.12 in^2", kind: diagonal}                 # U1-L2
-  - {id: 31, start: 2, end: 12, area: "45.12 in^2", kind: diagonal}                 # L2-U3
-  - {id: 32, start: 12, end: 4, area: "45.12 in^2", kind: diagonal}                 # U3-L4
-  - {id: 33, start: 4, end: 14, area: "45.12 in^2", kind: diagonal}                 # L4-U5
-  - {id: 34, start: 14, end: 6, area: "45.12 in^2", kind: diagonal}                 # U5-L6
-  - {id: 35, start: 6, end: 16, area: "45.12 in^2", kind: diagonal}                 # L6-U7
-  - {id: 36, start: 16, end: 8, area: "45.12 in^2", kind: diagonal}                 # U7-L8
-  - {id: 37, start: 8, end: 18, area: "45.12 in^2", kind: diagonal}                 # L8-U9
+  - {id: 1, start: 19, end: 1, area: "87.00 in^2", kind: bottom_chord}              # L0-L1
+  - {id: 2, start: 1, end: 2, area: "87.00 in^2", kind: bottom_chord}               # L1-L2
+  - {id: 3, start: 2, end: 3, area: "87.00 in^2", kind: bottom_chord}               # L2-L3
+  - {id: 4, start: 3, end: 4, area: "87.00 in^2", kind: bottom_chord}               # L3-L4
+  - {id: 5, start: 4, end: 5, area: "87.00 in^2", kind: bottom_chord}               # L4-L5
+  - {id: 6, start: 5, end: 6, area: "87.00 in^2", kind: bottom_chord}               # L5-L6
+  - {id: 7, start: 6, end: 7, area: "87.00 in^2", kind: bottom_chord}               # L6-L7
+  - {id: 8, start: 7, end: 8, area: "87.00 in^2", kind: bottom_chord}               # L7-L8
+  - {id: 9, start: 8, end: 9, area: "87.00 in^2", kind: bottom_chord}               # L8-L9
+  - {id: 10, start: 9, end: 20, area: "87.00 in^2", kind: bottom_chord}             # L9-L10
+  - {id: 11, start: 19, end: 10, area: "94.26 in^2", kind: end_post}                # L0-U1
+  - {id: 12, start: 10, end: 11, area: "95.52 in^2", kind: top_chord}               # U1-U2
+  - {id: 13, start: 11, end: 12, area: "95.52 in^2", kind: top_chord}               # U2-U3
+  - {id: 14, start: 12, end: 13, area: "95.52 in^2", kind: top_chord}               # U3-U4
+  - {id: 15, start: 13, end: 14, area: "95.52 in^2", kind: top_chord}               # U4-U5
+  - {id: 16, start: 14, end: 15, area: "95.52 in^2", kind: top_chord}               # U5-U6
+  - {id: 17, start: 15, end: 16, area: "95.52 in^2", kind: top_chord}               # U6-U7
+  - {id: 18, start: 16, end: 17, area: "95.52 in^2", kind: top_chord}               # U7-U8
+  - {id: 19, start: 17, end: 18, area: "95.52 in^2", kind: top_chord}               # U8-U9
+  - {id: 20, start: 18, end: 20, area: "94.26 in^2", kind: end_post}                # U9-L10
+  - {id: 21, start: 10, end: 1, area: "36.07 in^2", kind: hanger}                   # U1-L1
+  - {id: 22, start: 11, end: 2, area: "36.07 in^2", kind: vertical}                 # U2-L2
+  - {id: 23, start: 12, end: 3, area: "36.07 in^2", kind: hanger}                   # U3-L3
+  - {id: 24, start: 13, end: 4, area: "36.07 in^2", kind: vertical}                 # U4-L4
+  - {id: 25, start: 14, end: 5, area: "36.07 in^2", kind: hanger}                   # U5-L5
+  - {id: 26, start: 15, end: 6, area: "36.07 in^2", kind: vertical}                 # U6-L6
+  - {id: 27, start: 16, end: 7, area: "36.07 in^2", kind: hanger}                   # U7-L7
+  - {id: 28, start: 17, end: 8, area: "36.07 in^2", kind: vertical}                 # U8-L8
+  - {id: 29, start: 18, end: 9, area: "36.07 in^2", kind: hanger}                   # U9-L9
+  - {id: 30, start: 10, end: 2, area: "45.73 in^2", kind: diagonal}                 # U1-L2
+  - {id: 31, start: 2, end: 12, area: "45.73 in^2", kind: diagonal}                 # L2-U3
+  - {id: 32, start: 12, end: 4, area: "45.73 in^2", kind: diagonal}                 # U3-L4
+  - {id: 33, start: 4, end: 14, area: "45.73 in^2", kind: diagonal}                 # L4-U5
+  - {id: 34, start: 14, end: 6, area: "45.73 in^2", kind: diagonal}                 # U5-L6
+  - {id: 35, start: 6, end: 16, area: "45.73 in^2", kind: diagonal}                 # L6-U7
+  - {id: 36, start: 16, end: 8, area: "45.73 in^2", kind: diagonal}                 # U7-L8
+  - {id: 37, start: 8, end: 18, area: "45.73 in^2", kind: diagonal}                 # L8-U9
 supports:
   - {joint: 19, type: pin}
   - {joint: 20, type: roller}
