@@ -114,4 +114,4 @@ supports:
   - {joint: 20, type: roller}
 deck_joints: [19, 1, 2, 3, 4, 5, 6, 7, 8, 9, 20]
 numbering: {far_joint_offset: 20, far_member_offset: 37}
-report: {members: [5, 11, 14, 21, 30], joints: [2, 3, 5, 7, 8]}
+report: {members: [5, 11, 14, 21, 30], joints: [2, 3, 5, 7, 8], test_max_impact: {bottom_chord: 16.8, top_chord: 9.0, hanger: 33.2, diagonal: 8.9, end_post: 10.1}}  # test_max_impact: R-447 Table 7, maximum recorded field-test impact (%)

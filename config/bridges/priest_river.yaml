@@ -95,4 +95,4 @@ supports:
   - {joint: 16, type: roller}
 deck_joints: [15, 1, 2, 3, 4, 5, 6, 7, 16]
 numbering: {far_joint_offset: 18, far_member_offset: 33}
-report: {members: [3, 11, 15, 22, 29], joints: [2, 4, 6]}
+report: {members: [3, 11, 15, 22, 29], joints: [2, 4, 6], test_max_impact: {bottom_chord: 13.8, top_chord: 5.4, hanger: 14.9, diagonal: 6.2, end_post: 11.5}}  # test_max_impact: R-447 Table 7, maximum recorded field-test impact (%)

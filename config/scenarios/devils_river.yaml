@@ -9,12 +9,11 @@ notes: |
   As in §5.2: the ballast mass is lumped at the deck joints (in the bridge's floor mass) and
   there is no damping. Train's first axle on L0 at t = 0, running towards +x. Partitioned
   coupling and Newmark average acceleration (the engine's defaults).
-  Time step 1 ms instead of the default (20 steps per period of mode 12, here 4.16 ms, too
-  coarse for the hangers and diagonals): at 50 mph with bounce and roll the hanger's impact moves
-  16.44 -> 12.78 -> 12.05 -> 11.86 % for dt = 4.16, 2.08, 1.04, 0.52 ms; at 1 ms against 0.5 ms
-  the designated impacts at 30 and 70 mph differ by 0.31 points at most. (The compression side of
-  diagonal 30, static -323 psi against +4811, converges more slowly: 12.1 % at 1.04 ms, 10.3 %
-  at 0.52 ms, no initial conditions, 50 mph.)
+  Time step 1 ms (the engine's default, every mode up to 50 Hz at 20 steps per period, gives
+  1.04 ms here; fixed so the runs don't move if the default does). Convergence, 50 mph with bounce
+  and roll (28 + 8 x 30.5 + 28 ft panels): hanger 12.35 / 9.75 / 9.66 / 9.69 % and the compression
+  side of diagonal 30 (static -323 psi) 40.4 / 33.7 / 37.7 / 37.1 % for dt = 4.16 / 2.08 / 1.04 /
+  0.52 ms; between 1 ms and 0.5 ms the designated impacts differ by at most 0.66 points.
 bridge: devils_river
 tracks: [{name: main, offset: "0 ft", rail_spacing: "59 in"}]
 trains: [{train: devils_river_analysis, track: main}]
