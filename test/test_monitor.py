@@ -123,8 +123,8 @@ def engine_responses(speed=SPEED, ic=IC):
     case = coupling.setup(sc, [v])
 
     class Capture(coupling.Recorder):
-        def record(self, n, t, D, active, body=None, contact=None):
-            super().record(n, t, D, active, body, contact)
+        def record(self, n, t, D, active, body=None, contact=None, rows=None):
+            super().record(n, t, D, active, body, contact, rows=rows)
             self.out.append(D[0].copy())
 
     rec = Capture(case.model, 1, int(case.n_steps[0]), [], [], False)

@@ -124,8 +124,8 @@ def test_replay_synthesized_recording(ctx, tmp_path):
     N = int(case.n_steps[0])
 
     class Capture(coupling.Recorder):
-        def record(self, n, t, D, active, body=None, contact=None):
-            super().record(n, t, D, active, body, contact)
+        def record(self, n, t, D, active, body=None, contact=None, rows=None):
+            super().record(n, t, D, active, body, contact, rows=rows)
             self.out.append(D[0].copy())
 
     rec = Capture(case.model, 1, N, [], [], False)
