@@ -170,7 +170,7 @@ def _run_dask(address, path, batches, args, done, fail):
         jobs = {}
 
         def submit(cases, tries=0):
-            f = client.submit(run_batch, path, cases, **args, retries=1, pure=False)
+            f = client.submit(run_batch, path, cases, **args, pure=False)   # errors are not retried; worker deaths are (below)
             jobs[f.key] = (cases, tries)
             return f
 
