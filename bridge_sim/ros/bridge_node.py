@@ -4,7 +4,8 @@ Step n (docs/ros.md):
 1. publish WheelKinematics for step n (one broadcast message, every wheel);
 2. wait until the WheelContactForces of step n from every expected vehicle are in (bad ones are
    rejected, counted in /diagnostics and never integrated);
-3. integrate n -> n+1, publish /clock and BridgeResponse for n+1.
+3. integrate n -> n+1, publish /clock and BridgeResponse for n+1 (just after the next step's
+   WheelKinematics, which is on the critical path).
 After the last step N it publishes WheelKinematics(N) (the vehicles publish their last state and
 exit), BridgeResponse(N) (== BridgeModel.n_steps: the end marker for the monitor and recorder),
 a final DiagnosticArray, and exits. It starts only when every expected vehicle node, the monitor
@@ -139,6 +140,9 @@ class BridgeNode(Node):
         p["clock_topic"] = declare(self, "clock_topic", topics.CLOCK,
                                    "Topic of the simulated clock (rosgraph_msgs/Clock); remappable too.")
         p["publish_clock"] = declare(self, "publish_clock", True, "Publish the simulated time on clock_topic.")
+        p["state_subscribers"] = declare(self, "state_subscribers", 1,
+                                         "Subscribers of vehicle_state to wait for before step 0, when some "
+                                         "vehicles are integrated inside this node (see expected_vehicles).")
         p["diagnostics_period"] = declare(self, "diagnostics_period", 1000,
                                           "Publish lockstep diagnostics every this many steps (and on every rejection).")
         self.params = p
@@ -211,9 +215,13 @@ class BridgeNode(Node):
         for extra in p["wait_for_nodes"] or []:
             if extra.strip():
                 listeners[lockstep.fq_name(ns, extra.strip())] = f"node {extra.strip()}"
-        return [lockstep.Need(self, self.pub_kin, "subscribers", vehicles, what="vehicle subscriptions"),
-                lockstep.Need(self, self.sub_forces, "publishers", vehicles, what="vehicle publishers"),
-                lockstep.Need(self, self.pub_resp, "subscribers", listeners, what="response subscriptions")]
+        needs = [lockstep.Need(self, self.pub_kin, "subscribers", vehicles, what="vehicle subscriptions"),
+                 lockstep.Need(self, self.sub_forces, "publishers", vehicles, what="vehicle publishers"),
+                 lockstep.Need(self, self.pub_resp, "subscribers", listeners, what="response subscriptions")]
+        if self.local:
+            needs.append(lockstep.Need(self, self.pub_state, "subscribers", count=p["state_subscribers"],
+                                       what="vehicle_state subscribers"))
+        return needs
 
     # ------------------------------------------------------------ lockstep
     def begin(self):
@@ -297,11 +305,9 @@ class BridgeNode(Node):
             if not np.isfinite(D).all():
                 self.fail(f"the solution diverged (non-finite displacements) at step {n}")
                 return
-            self._publish_response(n)
-            if n % self.params["diagnostics_period"] == 0:
-                self._diagnostics(DiagnosticStatus.OK, "running")
             if n >= self.N:
                 # Final kinematics: the vehicles publish their last state and finish; nothing is awaited.
+                self._publish_response(n)
                 kin = self.component.kinematics()
                 pos = self.component.positions(n)[0]
                 self.step = n
@@ -311,7 +317,11 @@ class BridgeNode(Node):
                 self.deadline = None
                 self.done = True
                 return
+            # The next request first (the vehicles work on it meanwhile), then /clock and the response.
             self._request(n, self.params["step_timeout"])
+            self._publish_response(n)
+            if n % self.params["diagnostics_period"] == 0:
+                self._diagnostics(DiagnosticStatus.OK, "running")
             if not self.got.all():
                 return
 

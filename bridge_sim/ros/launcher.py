@@ -143,7 +143,8 @@ def node_specs(case, scenario_path, speed, ic_name, out_dir, opt):
     specs = [NodeSpec("bridge", "bridge_node", "bridge_sim.ros.bridge_node:BridgeNode",
                       {**common, "expected_vehicles": [str(v) for v in remote] or ["none"],
                        "wait_for_monitor": monitor, "wait_for_recorder": recorder,
-                       "wait_for_nodes": listeners or [""], "match_timeout": float(opt.match_timeout),
+                       "wait_for_nodes": listeners or [""], "state_subscribers": state_subs,
+                       "match_timeout": float(opt.match_timeout),
                        "step_timeout": float(opt.step_timeout), **opt.bridge_params},
                       str(ROS_CONFIG / "bridge_node.yaml"))]
     for v in remote:

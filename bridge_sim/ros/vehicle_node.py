@@ -121,10 +121,12 @@ class VehicleNode(Node):
             self.started = True
             comp.start(kin)
             cf = comp.contact_force[0]
-            # No state may be lost: wait for the listeners of vehicle_state first.
-            lockstep.wait_for_graph(self.context, [lockstep.Need(
-                self, self.pub_state, "subscribers", count=self.params["state_subscribers"],
-                what="vehicle_state subscribers")], self.params["match_timeout"])
+            # Nothing may be lost: a volatile writer only delivers to readers it has matched when it
+            # writes, so wait until this node's writers see the bridge and the state listeners.
+            lockstep.wait_for_graph(self.context, [
+                lockstep.Need(self, self.pub_forces, "subscribers", count=1, what="contact_forces subscriber (the bridge)"),
+                lockstep.Need(self, self.pub_state, "subscribers", count=self.params["state_subscribers"],
+                              what="vehicle_state subscribers")], self.params["match_timeout"])
         else:
             cf = comp.contact_forces(kin)[0]
         d, v, a = comp.body_state()

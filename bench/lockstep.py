@@ -1,0 +1,456 @@
+"""Lockstep steps/s of the bridge_sim node system, beside a naive rclpy baseline (not a test).
+
+    .venv/bin/python bench/lockstep.py [--repeat K]
+
+Coupled runs of config/scenarios/bench_six_vehicles.yaml (test_warren truss, rigid-body cars,
+dt 2 ms, 3,546 steps; the one-vehicle case takes its first car only, same steps):
+
+  (1) bridge_sim nodes, 1 vehicle node in a separate process
+  (2) bridge_sim nodes, 6 vehicle nodes in separate processes
+  (3) bridge_sim nodes, 6 vehicles composed in one process with the bridge (one Loop)
+  baseline: the same components and step counts, one std_msgs/Float64MultiArray per vehicle per
+  direction, every process driven by rclpy.spin_once (the textbook way), 1 and 6 vehicles.
+
+Both sides do the same physics (coupling.BridgeComponent, vehicles.VehicleComponent), so the
+figures compare the transport. The steps/s are timed over the lockstep loop only (start-up and
+discovery excluded); the bridge_sim figures are those its bridge node logs. "physics only" is the
+same components called in one process without any messages: the ceiling for any transport.
+"transport only" runs the same node code (and the same naive loops) with the components replaced
+by stand-ins that do no physics: the message passing alone. "floor" is a minimal wait-set loop
+with no node code (what rclpy and Fast DDS alone cost on this machine at this moment).
+"""
+import argparse
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / "config" / "scenarios" / "bench_six_vehicles.yaml"
+sys.path.insert(0, str(ROOT))
+
+
+def one_vehicle_scenario(tmp):
+    """bench_six_vehicles with a one-car train (same bridge, dt and speed; the run is shorter, so the
+    step count is fixed by extra_time to match the six-car run)."""
+    import yaml
+    from bridge_sim.ros.bridge_node import Case
+    six = Case(str(SCENARIO))
+    train = yaml.safe_load((ROOT / "config" / "trains" / "bench_six_cars.yaml").read_text())
+    train["consist"][0]["count"] = 1
+    (tmp / "one_car.yaml").write_text(yaml.safe_dump(train))
+    sc = yaml.safe_load(SCENARIO.read_text())
+    sc["bridge"] = str(ROOT / "config" / "bridges" / "test_warren.yaml")
+    sc["trains"][0]["train"] = str(tmp / "one_car.yaml")
+    path = tmp / "bench_one_vehicle.yaml"
+    path.write_text(yaml.safe_dump(sc))
+    one = Case(str(path))
+    sc.setdefault("solver", {})["extra_time"] = f"{(six.n_steps - one.n_steps) * one.setup.dt} s"
+    path.write_text(yaml.safe_dump(sc))
+    return path
+
+
+# ---------------------------------------------------------------- no physics (transport only)
+class NullBridge:
+    """Stands in for coupling.BridgeComponent: the same interface, no physics (transport-only rows)."""
+
+    def __init__(self, case):
+        s = case.setup
+        self.layout, self.dt, self.speeds = s.layout, s.dt, s.speeds
+        self.nw, self.displacement = s.layout.n_wheels, np.zeros((1, s.model.n))
+        self._kin = tuple(np.zeros((1, self.nw)) for _ in range(3))
+
+    def positions(self, n):
+        return self.layout.positions(n * self.dt, self.speeds)
+
+    def kinematics(self):
+        return self._kin
+
+    def step(self, forces):
+        pass
+
+
+class NullVehicle:
+    """Stands in for vehicles.VehicleComponent: static forces, no physics."""
+
+    def __init__(self, case, v):
+        nw = case.wheel_counts[v]
+        self.contact_force = np.full((1, nw), 1.0e5)
+        self.tensile_steps = np.zeros((1, nw), np.int64)
+        self._body = tuple(np.zeros((1, 1, 3)) for _ in range(3))
+
+    def start(self, kin):
+        pass
+
+    def step(self, kin):
+        return self.contact_force
+
+    def contact_forces(self, kin):
+        return self.contact_force
+
+    def body_state(self):
+        return self._body
+
+
+def null_node(kind, scenario, v=None):
+    """A bridge_sim node process with its component replaced by a Null*: the node code as is."""
+    import rclpy
+
+    from bridge_sim.ros.bridge_node import BridgeNode
+    from bridge_sim.ros.vehicle_node import VehicleNode
+    args = ["--ros-args", "-p", f"scenario:={scenario}"]
+    if kind == "bridge":
+        args += ["-p", "wait_for_monitor:=false", "-p", "wait_for_recorder:=false"]
+    else:
+        args += ["-p", f"vehicle_index:={v}", "-p", "state_subscribers:=0"]
+    rclpy.init(args=args)
+    node = BridgeNode() if kind == "bridge" else VehicleNode(vehicle_index=v)
+    node.component = NullBridge(node.case) if kind == "bridge" else NullVehicle(node.case, v)
+    c0 = time.process_time()
+    node.run()
+    if kind == "bridge":
+        steps, secs = node.step, node.wall_times[1]
+        print(f"NULL {steps} {secs} {1e6 * (time.process_time() - c0) / steps}", flush=True)
+    rclpy.shutdown()
+
+
+def null_run(scenario):
+    from bridge_sim.ros import launcher
+    from bridge_sim.ros.bridge_node import Case
+    V = len(Case(str(scenario)).vehicle_ids)
+    with launcher.DomainLease() as lease:
+        env = launcher.ros_env(lease.domain_id)
+        me = [sys.executable, __file__]
+        procs = [subprocess.Popen(me + ["null-vehicle", str(scenario), str(v)], env=env, start_new_session=True,
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True) for v in range(V)]
+        cpu_v = []
+        try:
+            r = subprocess.run(me + ["null-bridge", str(scenario)], env=env, capture_output=True, text=True,
+                               timeout=900, start_new_session=True)
+            out = r.stdout
+            if "NULL" not in out:
+                for p in procs:
+                    if p.poll() is None:
+                        os.killpg(p.pid, 9)
+                errs = "\n".join(p.communicate(timeout=20)[1][-800:] for p in procs)
+                raise RuntimeError(f"the null bridge failed: {r.stderr[-800:]}\nvehicles: {errs}")
+            for p in procs:
+                m = re.search(r"cpu (\d+) us/step", p.communicate(timeout=20)[1])
+                cpu_v.append(float(m.group(1)))
+        finally:
+            for p in procs:
+                if p.poll() is None:
+                    os.killpg(p.pid, 9)
+    m = re.search(r"NULL (\d+) ([0-9.e+-]+) ([0-9.e+-]+)", out)
+    cpu_b = float(m.group(3))
+    return int(m.group(1)) / float(m.group(2)), cpu_b, float(np.mean(cpu_v)), cpu_b + sum(cpu_v)
+
+
+# ---------------------------------------------------------------- the floor: a minimal wait-set loop
+def minimal(role, n_vehicles, steps, index=0):
+    """No node code at all: Float64MultiArray on one broadcast and one shared topic, a raw wait set
+    and take_message (the fastest set-up measured in docs/ros.md): what rclpy + Fast DDS cost here."""
+    import rclpy
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+    from std_msgs.msg import Float64MultiArray
+    q = _naive_qos()
+    rclpy.init()
+    ctx = rclpy.get_default_context()
+    node = rclpy.create_node(f"minimal_{role}{index}")
+    mine, theirs = ("k", "f") if role == "bridge" else ("f", "k")
+    pub = node.create_publisher(Float64MultiArray, mine, q)
+    sub = node.create_subscription(Float64MultiArray, theirs, lambda m: None, q)
+    ws = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, ctx.handle)
+
+    def take():
+        for _ in range(12):
+            ws.clear_entities()
+            ws.add_subscription(sub.handle)
+            ws.wait(int(5e9))
+            got = 0
+            while sub.handle.take_message(sub.msg_type, False) is not None:
+                got += 1
+            if got:
+                return got
+        print(f"MINIMAL_STUCK {role} {index}: nothing for 60 s at step {done[0]}", file=sys.stderr, flush=True)
+        sys.exit(1)
+    msg = Float64MultiArray(data=[0.0] * (49 if role == "bridge" else 9))
+    done = [0]
+    if role == "bridge":
+        while pub.get_subscription_count() < n_vehicles or sub.get_publisher_count() < n_vehicles:
+            time.sleep(0.05)
+        time.sleep(0.5)
+        t0, c0 = time.perf_counter(), time.process_time()
+        for _ in range(steps):
+            pub.publish(msg)
+            got = 0
+            while got < n_vehicles:
+                got += take()
+            done[0] += 1
+        secs = time.perf_counter() - t0
+        print(f"MINIMAL {steps} {secs} {1e6 * (time.process_time() - c0) / steps}", flush=True)
+    else:
+        while pub.get_subscription_count() < 1:    # a volatile writer reaches only readers it has matched
+            time.sleep(0.05)
+        c0 = None
+        for _ in range(steps):
+            take()
+            c0 = c0 or time.process_time()
+            pub.publish(msg)
+        print(f"MINIMAL_VEHICLE {1e6 * (time.process_time() - c0) / steps}", flush=True)
+        from rclpy.duration import Duration
+        pub.wait_for_all_acked(Duration(seconds=10))   # the last forces must get there before exit
+    rclpy.shutdown()
+
+
+def minimal_run(n_vehicles, steps):
+    from bridge_sim.ros import launcher
+    with launcher.DomainLease() as lease:
+        env = launcher.ros_env(lease.domain_id)
+        me = [sys.executable, __file__]
+        procs = [subprocess.Popen(me + ["minimal-vehicle", str(n_vehicles), str(steps), str(v)], env=env,
+                                  start_new_session=True, stdout=subprocess.PIPE, text=True) for v in range(n_vehicles)]
+        cpu_v = []
+        try:
+            r = subprocess.run(me + ["minimal-bridge", str(n_vehicles), str(steps)], env=env, capture_output=True,
+                               text=True, timeout=900, start_new_session=True)
+            out = r.stdout
+            if "MINIMAL" not in out:
+                raise RuntimeError(r.stderr[-500:])
+            for p in procs:
+                cpu_v.append(float(re.search(r"MINIMAL_VEHICLE ([0-9.e+-]+)", p.communicate(timeout=20)[0]).group(1)))
+        finally:
+            for p in procs:
+                if p.poll() is None:
+                    os.killpg(p.pid, 9)
+    m = re.search(r"MINIMAL (\d+) ([0-9.e+-]+) ([0-9.e+-]+)", out)
+    cpu_b = float(m.group(3))
+    return int(m.group(1)) / float(m.group(2)), cpu_b, float(np.mean(cpu_v)), cpu_b + sum(cpu_v)
+
+
+# ---------------------------------------------------------------- bridge_sim node system
+def bridge_sim_run(scenario, composed, out):
+    from bridge_sim.ros import launcher
+    opts = dict(monitor=False, recorder=False, collect=False, match_timeout=60.0, step_timeout=20.0)
+    if composed:
+        run = launcher.run_system(str(scenario), "", "", out, composed=True, timeout=900, write=False, **opts)
+        steps, secs = run.lockstep
+    else:
+        system = launcher.RosSystem(str(scenario), "", "", out, **opts)
+        try:
+            system.start()
+            system.wait(900)
+            log = system.log_text("bridge")
+        finally:
+            system.close()
+        m = re.search(r"; (\d+) steps in ([0-9.]+) s .*cpu (\d+) us/step", log)
+        steps, secs, cpu_b = int(m.group(1)), float(m.group(2)), float(m.group(3))
+        cpu_v = [float(re.search(r"cpu (\d+) us/step", system.log_text(n)).group(1))
+                 for n in system.procs if n.startswith("vehicle_")]
+        return steps / secs, cpu_b, float(np.mean(cpu_v)), cpu_b + sum(cpu_v)
+    return steps / secs, None, None, run.cpu_per_step
+
+
+# ---------------------------------------------------------------- naive baseline
+def _naive_qos():
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    return QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def naive_bridge(scenario, physics=True):
+    import rclpy
+    from std_msgs.msg import Float64MultiArray
+
+    from bridge_sim import coupling
+    from bridge_sim.ros.bridge_node import Case
+    rclpy.init()
+    case = Case(scenario)
+    s = case.setup
+    bridge = (coupling.BridgeComponent(s.model, s.layout, case.scenario.solver.integrator, s.dt, s.speeds, s.fleet.Mu)
+              if physics else NullBridge(case))
+    node = rclpy.create_node("naive_bridge")
+    V = len(case.vehicle_ids)
+    pubs = [node.create_publisher(Float64MultiArray, f"kin_{v}", _naive_qos()) for v in range(V)]
+    got = {}
+    forces = np.zeros((1, s.layout.n_wheels))
+
+    def on_force(v):
+        def cb(msg):
+            got[v] = msg.data
+        return cb
+    subs = [node.create_subscription(Float64MultiArray, f"force_{v}", on_force(v), _naive_qos()) for v in range(V)]
+    while not all(p.get_subscription_count() >= 1 for p in pubs) or not all(sb.get_publisher_count() >= 1 for sb in subs):
+        time.sleep(0.05)
+    time.sleep(0.5)
+    t0, c0 = time.perf_counter(), time.process_time()
+    for n in range(case.n_steps):
+        w, wd, wdd = bridge.kinematics()
+        for v, p in enumerate(pubs):
+            sl = case.wheels[v]
+            p.publish(Float64MultiArray(data=[float(n), *w[0, sl], *wd[0, sl], *wdd[0, sl]]))
+        got.clear()
+        while len(got) < V:
+            rclpy.spin_once(node, timeout_sec=5.0)
+        for v in range(V):
+            forces[0, case.wheels[v]] = np.asarray(got[v])
+        bridge.step(forces)
+    secs = time.perf_counter() - t0
+    cpu = time.process_time() - c0
+    for p in pubs:           # tell the vehicles to stop
+        p.publish(Float64MultiArray(data=[-1.0]))
+    time.sleep(0.3)
+    print(f"NAIVE {case.n_steps} {secs} {1e6 * cpu / case.n_steps}")
+    rclpy.shutdown()
+
+
+def naive_vehicle(scenario, v, physics=True):
+    import rclpy
+    from std_msgs.msg import Float64MultiArray
+
+    from bridge_sim.ros.bridge_node import Case
+    rclpy.init()
+    case = Case(scenario)
+    comp = case.vehicle_component([v]) if physics else NullVehicle(case, v)
+    node = rclpy.create_node(f"naive_vehicle_{v}")
+    pub = node.create_publisher(Float64MultiArray, f"force_{v}", _naive_qos())
+    nw = case.wheel_counts[v]
+    state = {"n": 0, "done": False}
+
+    def on_kin(msg):
+        d = np.asarray(msg.data)
+        if d[0] < 0:
+            state["done"] = True
+            return
+        kin = (d[None, 1:1 + nw], d[None, 1 + nw:1 + 2 * nw], d[None, 1 + 2 * nw:])
+        if state["n"] == 0:
+            state["c0"] = time.process_time()
+            comp.start(kin)
+        else:
+            comp.contact_forces(kin)
+        pub.publish(Float64MultiArray(data=list(comp.step(kin)[0])))
+        state["n"] += 1
+    node.create_subscription(Float64MultiArray, f"kin_{v}", on_kin, _naive_qos())
+    while pub.get_subscription_count() < 1:        # a volatile writer reaches only readers it has matched
+        time.sleep(0.05)
+    while not state["done"]:
+        rclpy.spin_once(node, timeout_sec=1.0)
+    print(f"NAIVE_VEHICLE {1e6 * (time.process_time() - state['c0']) / state['n']}", flush=True)
+    rclpy.shutdown()
+
+
+def naive_run(scenario, physics=True):
+    from bridge_sim.ros import launcher
+    from bridge_sim.ros.bridge_node import Case
+    V = len(Case(str(scenario)).vehicle_ids)
+    with launcher.DomainLease() as lease:
+        env = launcher.ros_env(lease.domain_id)
+        me = [sys.executable, __file__]
+        flag = [] if physics else ["--no-physics"]
+        procs = [subprocess.Popen(me + ["naive-vehicle", str(scenario), str(v)] + flag, env=env, start_new_session=True,
+                                  stdout=subprocess.PIPE, text=True) for v in range(V)]
+        cpu_v = []
+        try:
+            out = subprocess.run(me + ["naive-bridge", str(scenario)] + flag, env=env, capture_output=True, text=True,
+                                 timeout=900, start_new_session=True).stdout
+            for p in procs:
+                m = re.search(r"NAIVE_VEHICLE ([0-9.e+-]+)", p.communicate(timeout=10)[0])
+                cpu_v.append(float(m.group(1)))
+        finally:
+            for p in procs:
+                if p.poll() is None:
+                    os.killpg(p.pid, 9)
+    m = re.search(r"NAIVE (\d+) ([0-9.e+-]+) ([0-9.e+-]+)", out)
+    cpu_b = float(m.group(3))
+    return int(m.group(1)) / float(m.group(2)), cpu_b, float(np.mean(cpu_v)), cpu_b + sum(cpu_v)
+
+
+def physics_only(scenario):
+    from bridge_sim import coupling
+    from bridge_sim.ros.bridge_node import Case
+    case = Case(str(scenario))
+    s = case.setup
+    bridge = coupling.BridgeComponent(s.model, s.layout, case.scenario.solver.integrator, s.dt, s.speeds, s.fleet.Mu)
+    comps = [case.vehicle_component([v]) for v in range(len(case.vehicle_ids))]
+    kin = bridge.kinematics()
+    for c, sl in zip(comps, case.wheels):
+        c.start(tuple(k[:, sl] for k in kin))
+    t0 = time.perf_counter()
+    for n in range(case.n_steps):
+        f = np.concatenate([c.step(tuple(k[:, sl] for k in kin)) for c, sl in zip(comps, case.wheels)], axis=1)
+        bridge.step(f)
+        kin = bridge.kinematics()
+        for c, sl in zip(comps, case.wheels):
+            c.contact_forces(tuple(k[:, sl] for k in kin))
+    secs = time.perf_counter() - t0
+    return case.n_steps / secs, None, None, 1e6 * secs / case.n_steps
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=1, help="runs per configuration (the best is printed)")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        one, six = one_vehicle_scenario(tmp), SCENARIO
+        from bridge_sim.ros.bridge_node import Case
+        steps = Case(str(six)).n_steps
+        print(f"scenario {six.name}: {steps} steps per run; {os.cpu_count()} cores; "
+              f"load average {os.getloadavg()[0]:.2f} at start")
+        print(f"{'':52s} {'steps/s':>8s}   cpu us/step: bridge, per vehicle, all processes")
+        rows = []
+        for label, fn in [
+            ("physics only, 1 vehicle (no messages)", lambda: physics_only(one)),
+            ("physics only, 6 vehicles (no messages)", lambda: physics_only(six)),
+            ("(1) bridge_sim, 1 vehicle process", lambda: bridge_sim_run(one, False, tmp / "o1")),
+            ("    naive spin_once baseline, 1 vehicle process", lambda: naive_run(one)),
+            ("(2) bridge_sim, 6 vehicle processes", lambda: bridge_sim_run(six, False, tmp / "o6")),
+            ("    naive spin_once baseline, 6 vehicle processes", lambda: naive_run(six)),
+            ("(3) bridge_sim, 6 vehicles composed (1 process)", lambda: bridge_sim_run(six, True, tmp / "c6")),
+            ("transport only: bridge_sim nodes, 1 vehicle process", lambda: null_run(one)),
+            ("    transport only: naive baseline, 1 vehicle", lambda: naive_run(one, physics=False)),
+            ("transport only: bridge_sim nodes, 6 vehicle processes", lambda: null_run(six)),
+            ("    transport only: naive baseline, 6 vehicles", lambda: naive_run(six, physics=False)),
+            ("floor: minimal wait-set loop, no node code, 1 vehicle", lambda: minimal_run(1, steps)),
+            ("floor: minimal wait-set loop, no node code, 6 vehicles", lambda: minimal_run(6, steps)),
+        ]:
+            try:
+                best = max((fn() for _ in range(args.repeat)), key=lambda r: r[0])
+            except Exception as e:          # one failed row must not lose the others
+                print(f"{label:52s}   failed: {type(e).__name__}: {str(e)[-300:]}", flush=True)
+                rows.append((label, float("nan")))
+                continue
+            rows.append((label, best[0]))
+            cpu = "  ".join("    -" if c is None else f"{c:5.0f}" for c in best[1:])
+            print(f"{label:52s} {best[0]:8.0f}   {cpu}", flush=True)
+        r = dict(rows)
+        ratio = lambda a, b: r[a] / r[b]  # noqa: E731
+        print(f"\nratio to the naive baseline, coupled: 1 vehicle "
+              f"{ratio('(1) bridge_sim, 1 vehicle process', '    naive spin_once baseline, 1 vehicle process'):.2f}x, "
+              f"6 vehicles {ratio('(2) bridge_sim, 6 vehicle processes', '    naive spin_once baseline, 6 vehicle processes'):.2f}x; "
+              f"transport only: 1 vehicle "
+              f"{ratio('transport only: bridge_sim nodes, 1 vehicle process', '    transport only: naive baseline, 1 vehicle'):.2f}x, "
+              f"6 vehicles "
+              f"{ratio('transport only: bridge_sim nodes, 6 vehicle processes', '    transport only: naive baseline, 6 vehicles'):.2f}x")
+        print(f"load average {os.getloadavg()[0]:.2f} at the end (other work on the machine slows every figure)")
+
+
+if __name__ == "__main__":
+    cmd = sys.argv[1] if len(sys.argv) > 1 else ""
+    phys = "--no-physics" not in sys.argv
+    if cmd == "naive-bridge":
+        naive_bridge(sys.argv[2], phys)
+    elif cmd == "naive-vehicle":
+        naive_vehicle(sys.argv[2], int(sys.argv[3]), phys)
+    elif cmd in ("minimal-bridge", "minimal-vehicle"):
+        minimal(cmd.split("-")[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]) if len(sys.argv) > 4 else 0)
+    elif cmd == "null-bridge":
+        null_node("bridge", sys.argv[2])
+    elif cmd == "null-vehicle":
+        null_node("vehicle", sys.argv[2], int(sys.argv[3]))
+    else:
+        main()
