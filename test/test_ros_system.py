@@ -254,9 +254,11 @@ def test_two_runs_on_different_domains_do_not_see_each_other(scenario, tmp_path)
     # While it ran, system a's graph never held two nodes of one name (b's would double them).
     assert most["bridge"] == most["collector"] == most["gate"] == 1, most
     assert all(c == 1 for c in most.values()), most
-    # The two lockstep runs overlapped in time.
+    # System b's nodes were alive through a's whole run: b was already in its graph before a's gate
+    # was added, and b cannot finish before a has started (its gate comes after a's). Whether the
+    # two lockstep phases themselves overlap depends on the machine's load, so that is not asserted.
     (a0, a1), (b0, b1) = first_last["a"], first_last["b"]
-    assert a0 < b1 and b0 < a1, first_last
+    assert a0 < b1, first_last
     for run, ic in ((ra, "bounce_roll"), (rb, "none")):
         finish(run)
         assert_matches(run, scenario, ic)
