@@ -244,8 +244,11 @@ def test_two_runs_on_different_domains_do_not_see_each_other(scenario, tmp_path)
             end = _time.monotonic() + 120
             while not all("bridge" in s.collector.get_node_names() for s in (a, b)) and _time.monotonic() < end:
                 _time.sleep(0.05)
-            for s in (a, b):
-                s.add_node(gate)
+            a.add_node(gate)
+            # b may start only once a is stepping, so b's nodes are alive through a's run
+            while "a" not in first_last and _time.monotonic() < end:
+                _time.sleep(0.01)
+            b.add_node(gate)
             ra, rb = fa.result(), fb.result()
     finally:
         a.close()
@@ -254,11 +257,11 @@ def test_two_runs_on_different_domains_do_not_see_each_other(scenario, tmp_path)
     # While it ran, system a's graph never held two nodes of one name (b's would double them).
     assert most["bridge"] == most["collector"] == most["gate"] == 1, most
     assert all(c == 1 for c in most.values()), most
-    # System b's nodes were alive through a's whole run: b was already in its graph before a's gate
-    # was added, and b cannot finish before a has started (its gate comes after a's). Whether the
-    # two lockstep phases themselves overlap depends on the machine's load, so that is not asserted.
+    # System b's nodes were alive through a's whole run: b was in its graph before a's gate was
+    # added and gets its own gate only once a is stepping. Whether the two lockstep phases overlap
+    # further depends on the machine's load, so that is not asserted.
     (a0, a1), (b0, b1) = first_last["a"], first_last["b"]
-    assert a0 < b1, first_last
+    assert a0 < b0 < b1, first_last
     for run, ic in ((ra, "bounce_roll"), (rb, "none")):
         finish(run)
         assert_matches(run, scenario, ic)
