@@ -392,25 +392,32 @@ class BridgeNode(Node):
             raise LockstepError(self.error)
 
 
-def run_node(cls, name, args=None, **node_kwargs):
-    """main() of a bridge_sim node: init, run, clean exit; 0 ok, 1 lockstep/graph error, 2 bad input."""
+def run_node(cls, name, args=None, interrupt_code=130, **node_kwargs):
+    """main() of a bridge_sim node: init, run, clean exit; 0 ok, 1 lockstep/graph error (or run()
+    reporting failure), 2 bad input or a bad parameter, `interrupt_code` on Ctrl-C."""
     import rclpy
+    from rclpy.exceptions import NameValidationException, ParameterException
     rclpy.init(args=args)
     node = None
     code = 0
     try:
         node = cls(**node_kwargs)
-        node.run()
+        code = 1 if node.run() else 0
     except InputError as e:
         print(f"{name}: error: {e}", file=sys.stderr)
+        code = 2
+    except (ParameterException, NameValidationException) as e:     # e.g. rate:=2 for a float parameter
+        print(f"{name}: error: <parameter>: {' '.join(str(e).split())}", file=sys.stderr)
         code = 2
     except (LockstepError, lockstep.MatchTimeout, SimulationError) as e:
         print(f"{name}: error: {e}", file=sys.stderr)
         code = 1
     except KeyboardInterrupt:
-        code = 130
+        code = interrupt_code
     finally:
         if node is not None:
+            if hasattr(node, "close"):
+                node.close()
             node.destroy_node()
         if rclpy.ok():
             rclpy.shutdown()

@@ -459,31 +459,10 @@ class MonitorNode(Node):
 
 
 def main(args=None):
-    import rclpy
-    from rclpy.exceptions import NameValidationException, ParameterException
-    from .bridge_node import _wants_help
+    from .bridge_node import _wants_help, run_node
     if _wants_help(args, __doc__, "monitor_node"):
         return 0
-    rclpy.init(args=args)
-    node, code = None, 0
-    try:
-        node = MonitorNode()
-        code = 1 if node.run() else 0
-    except InputError as e:
-        print(f"monitor_node: error: {e}", file=sys.stderr)
-        code = 2
-    except (ParameterException, NameValidationException) as e:     # e.g. rate:=2 for a float parameter
-        print(f"monitor_node: error: <parameter>: {' '.join(str(e).split())}", file=sys.stderr)
-        code = 2
-    except KeyboardInterrupt:
-        code = 0
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    sys.exit(code)
+    sys.exit(run_node(MonitorNode, "monitor_node", args, interrupt_code=0))
 
 
 if __name__ == "__main__":

@@ -303,30 +303,10 @@ def _wants_help(args):
 
 
 def main(args=None):
-    import rclpy
-    from rclpy.exceptions import NameValidationException, ParameterException
+    from .bridge_node import run_node
     if _wants_help(args):
         return 0
-    rclpy.init(args=args)
-    node, code = None, 0
-    try:
-        node = RecorderNode()
-        code = 1 if node.run() else 0
-    except InputError as e:
-        print(f"recorder_node: error: {e}", file=sys.stderr)
-        code = 2
-    except (ParameterException, NameValidationException) as e:     # e.g. rate:=2 for a float parameter
-        print(f"recorder_node: error: <parameter>: {' '.join(str(e).split())}", file=sys.stderr)
-        code = 2
-    except KeyboardInterrupt:
-        code = 0
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    sys.exit(code)
+    sys.exit(run_node(RecorderNode, "recorder_node", args, interrupt_code=0))
 
 
 if __name__ == "__main__":
