@@ -12,10 +12,71 @@ import numpy as np
 from numba import njit
 
 from . import integrators
+from .integrators import _woodbury_correct
 from .bridge import BridgeModel
-from .contact import ContactMap
+from .contact import ContactMap, _lumped_mass, _weights
 from .errors import InputError, SimulationError
 from .vehicles import G_ACC, VehicleComponent, build_fleet, entry_steps
+
+
+@njit(cache=True)
+def _newmark_bridge_step(d, v, a, forces, idx, w, deck_dofs, dt, beta, gamma, AKT, ACT, has_c, AinvT,
+                         unsprung, has_mu, Md, PT, Q):
+    """One Newmark step n -> n+1 of the bridge, with the wheel forces at n+1 (compiled as one call:
+    it is the bridge's whole hot path, in process and in the bridge node).
+
+    a_{n+1} = A⁻¹ (f_{n+1} − K d̃ − C ṽ) with the predictors d̃, ṽ and A = M + γdtC + βdt²K, written
+    as A⁻¹f − (A⁻¹K) d̃ − (A⁻¹C) ṽ since f touches only the deck joints (eqs. 11–12). The unsprung
+    masses riding the deck (eqs. 5, 8) enter through the Woodbury correction (integrators)."""
+    S, n = d.shape
+    nd2 = deck_dofs.size
+    for s in range(S):
+        for i in range(n):
+            d[s, i] += dt * v[s, i] + (0.5 - beta) * dt * dt * a[s, i]
+            v[s, i] += (1.0 - gamma) * dt * a[s, i]
+    anew = -np.dot(d, AKT)
+    if has_c:
+        anew -= np.dot(v, ACT)
+    deck = np.empty(nd2)
+    for s in range(S):
+        deck[:] = 0.0
+        for i in range(forces.shape[1]):
+            f = forces[s, i]
+            for c in range(4):
+                deck[idx[s, i, c]] += w[s, i, c] * f
+        for j in range(nd2):
+            dof = deck_dofs[j]
+            if dof < 0 or deck[j] == 0.0:
+                continue
+            fj = -deck[j]                              # wheel forces are compressive positive, DOFs up
+            for col in range(n):
+                anew[s, col] += fj * AinvT[dof, col]
+    if has_mu:
+        _lumped_mass(idx, w, unsprung, Md)
+        _woodbury_correct(anew, PT, Q, Md, deck_dofs)
+    for s in range(S):
+        for i in range(n):
+            a[s, i] = anew[s, i]
+            d[s, i] += beta * dt * dt * anew[s, i]
+            v[s, i] += gamma * dt * anew[s, i]
+
+
+@njit(cache=True)
+def _weights_at(x_start, direction, speeds, t, deck_x, lam, idx, w):
+    """Eqs. (7)–(12) weights of every wheel at time t, for each case's speed."""
+    x = np.empty((speeds.size, x_start.size))
+    for s in range(speeds.size):
+        for i in range(x_start.size):
+            x[s, i] = x_start[i] + direction[i] * (speeds[s] * t)
+    _weights(x, deck_x, lam, idx, w)
+
+
+@njit(cache=True)
+def all_finite(x):
+    for v in x.flat:
+        if not np.isfinite(v):
+            return False
+    return True
 
 
 class BridgeComponent:
@@ -30,6 +91,8 @@ class BridgeComponent:
         self.speeds = np.asarray(speeds, float)
         self.S = self.speeds.size
         self.contact = ContactMap(model.deck_x, model.plane_spacing, layout.lateral)
+        self._x_start = np.ascontiguousarray(layout.x_start, float)
+        self._direction = np.ascontiguousarray(layout.direction, float)
         # The unsprung masses never leave the rail (§2.2), so their inertia Mu·ẅ (eq. 5) is the
         # bridge's: it is added to the bridge mass at the deck joints under the wheels (eq. 8),
         # implicitly, and the vehicles send the contact force less that term.
@@ -42,6 +105,17 @@ class BridgeComponent:
         f0 = zero if initial_forces is None else self.loads(initial_forces, 0)
         d0 = zero if initial_forces is None else model.static(f0)
         self.state = self.integ.start(d0, zero, f0, self.moving_mass(0))
+        self._fast = not self.integ.explicit
+        if self._fast:
+            ig = self.integ
+            self._AKT = np.ascontiguousarray((ig.Ainv @ ig.K).T)
+            self._ACT = np.ascontiguousarray((ig.Ainv @ ig.C).T)
+            m = model.deck_dofs.size
+            self._Md = np.empty((self.S, m, m))
+            mu = np.zeros(layout.n_wheels) if self.unsprung is None else np.ascontiguousarray(self.unsprung)
+            self._step_constants = (model.deck_dofs, dt, ig.beta, ig.gamma, self._AKT, self._ACT, ig.has_c, ig.AinvT,
+                                    mu, self.unsprung is not None)
+            self._woodbury = (ig._Pa, ig._Qa)
 
     def moving_mass(self, n):
         """Unsprung mass lumped onto the deck joints at step n: Md = Σ Mu_i w_i w_iᵀ, (S, 2nd, 2nd)."""
@@ -61,7 +135,10 @@ class BridgeComponent:
         """Contact weights at step n; each step's are computed once (kinematics and loads share them)."""
         cache = getattr(self, "_weights", None)
         if cache is None or cache[0] != n:
-            self._weights = cache = (n, *self.contact.weights(self.positions(n)))
+            shape = (self.S, self.layout.n_wheels, 4)
+            idx, w = np.empty(shape, np.int64), np.empty(shape)
+            _weights_at(self._x_start, self._direction, self.speeds, n * self.dt, self.contact.deck_x, self.contact.lam, idx, w)
+            self._weights = cache = (n, idx, w)
         return cache[1], cache[2]
 
     def loads(self, forces, n):
@@ -85,7 +162,14 @@ class BridgeComponent:
     def step(self, forces):
         """Advance n -> n+1. Newmark takes the forces at n+1, central difference those at n."""
         n_load = self.step_index if self.integ.explicit else self.step_index + 1
-        self.integ.step(self.state, self.loads(forces, n_load), self.moving_mass(n_load))
+        if self._fast:
+            idx, w = self.weights(n_load)
+            if forces.shape != idx.shape[:2] or not forces.flags.c_contiguous:
+                forces = np.ascontiguousarray(np.broadcast_to(forces, idx.shape[:2]), float)
+            d, v, a = self.state
+            _newmark_bridge_step(d, v, a, forces, idx, w, *self._step_constants, self._Md[:self.S], *self._woodbury)
+        else:
+            self.integ.step(self.state, self.loads(forces, n_load), self.moving_mass(n_load))
         self.step_index += 1
 
     @property
@@ -245,6 +329,7 @@ def run_partitioned(case, scenario, ic, recorder, progress=None):
     n_max = int(case.n_steps.max())
     rows = np.arange(case.speeds.size)                 # case index of each batch row
     n_steps = case.n_steps
+    next_finish = int(n_steps.min())               # the next step at which some case ends
     tensile = np.zeros_like(vehicles.tensile_steps)
     _record(recorder, 0, case, bridge.displacement, vehicles, vehicles.contact_force, rows=rows)
     for n in range(n_max):
@@ -253,14 +338,15 @@ def run_partitioned(case, scenario, ic, recorder, progress=None):
         kin = bridge.kinematics()                    # bridge -> vehicles: wheel kinematics
         _check_finite(bridge.displacement, n + 1, case, rows)
         _record(recorder, n + 1, case, bridge.displacement, vehicles, vehicles.contact_forces(kin), rows=rows)
-        finished = n_steps[rows] <= n + 1
-        if finished.any() and n + 1 < n_max:
+        if n + 1 >= next_finish and n + 1 < n_max:
+            finished = n_steps[rows] <= n + 1
             tensile[rows[finished]] = vehicles.tensile_steps[finished]
             keep = ~finished
             rows = rows[keep]
             bridge.keep(keep)
             vehicles.keep(keep)
             kin = tuple(k[keep] for k in kin)
+            next_finish = int(n_steps[rows].min())
         if progress is not None and n % 2000 == 0:
             progress(n, n_max)
     tensile[rows] = vehicles.tensile_steps
@@ -276,7 +362,7 @@ def _record(recorder, n, case, D, vehicles, forces, body=None, rows=None):
 
 
 def _check_finite(D, n, case, rows=None):
-    if not np.all(np.isfinite(D)):
+    if not all_finite(D):
         bad = np.nonzero(~np.all(np.isfinite(D), axis=1))[0]
         bad = bad if rows is None else rows[bad]
         speeds = ", ".join(f"{case.speeds[b]:.4g} m/s" for b in bad)

@@ -47,52 +47,56 @@ def _solve_small(A, r, x):
 
 
 @njit(cache=True)
-def _woodbury_correct(y, P, Q, Md, dofs):
+def _woodbury_correct(y, PT, Q, Md, dofs):
     """y[s] <- y[s] − P Md[s] z, (I + Q Md[s]) z = J y[s]: the riding-mass correction, over the
-    deck joints that carry mass at this step and are free (allocation-light: this runs every step)."""
+    deck joints that carry mass at this step and are free. PT = Pᵀ (m, n). This runs every step:
+    the active blocks are gathered into small dense arrays and Md's zeros are skipped."""
     S, n = y.shape
     m = dofs.size
     act = np.empty(m, np.int64)
     A = np.empty((m, m))
+    Qa = np.empty((m, m))
+    Ma = np.empty((m, m))
     u = np.empty(m)
     z = np.empty(m)
-    w = np.empty(m)
     for s in range(S):
         Ms = Md[s]
-        k_act = 0
-        for k in range(m):
-            if Ms[k, k] != 0.0 and dofs[k] >= 0:
-                act[k_act] = k
-                k_act += 1
-        if k_act == 0:
+        k = 0
+        for j in range(m):
+            if Ms[j, j] != 0.0 and dofs[j] >= 0:
+                act[k] = j
+                k += 1
+        if k == 0:
             continue
-        Aa = A[:k_act, :k_act]
-        for a in range(k_act):
-            ka = act[a]
-            u[a] = y[s, dofs[ka]]
-            for b in range(k_act):
-                acc = 1.0 if a == b else 0.0
-                for c in range(k_act):
-                    acc += Q[ka, act[c]] * Ms[act[c], act[b]]
-                Aa[a, b] = acc
-        _solve_small(Aa, u[:k_act], z[:k_act])
-        for a in range(k_act):
-            acc = 0.0
-            for b in range(k_act):
-                acc += Ms[act[a], act[b]] * z[b]
-            w[a] = acc
-        for i in range(n):
-            acc = 0.0
-            for a in range(k_act):
-                acc += P[i, act[a]] * w[a]
-            y[s, i] -= acc
+        for a in range(k):
+            for b in range(k):
+                Qa[a, b] = Q[act[a], act[b]]
+                Ma[a, b] = Ms[act[a], act[b]]
+                A[a, b] = 1.0 if a == b else 0.0
+        for c in range(k):                       # A = I + Qa Ma, over Ma's nonzeros only
+            for b in range(k):
+                mcb = Ma[c, b]
+                if mcb != 0.0:
+                    for a in range(k):
+                        A[a, b] += Qa[a, c] * mcb
+        for a in range(k):
+            u[a] = y[s, dofs[act[a]]]
+        _solve_small(A[:k, :k], u[:k], z[:k])
+        for a in range(k):
+            wa = 0.0
+            for b in range(k):
+                wa += Ma[a, b] * z[b]
+            if wa != 0.0:
+                row = PT[act[a]]
+                for i in range(n):
+                    y[s, i] -= row[i] * wa
 
 
-def _solve_moving(BinvT, r, P, Q, Md, dofs, has_md):
+def _solve_moving(BinvT, r, PT, Q, Md, dofs, has_md):
     """(B + Jᵀ Md J)⁻¹ r for states r (S, n); J selects `dofs` (−1 = a fixed joint)."""
     y = r @ BinvT
     if has_md:
-        _woodbury_correct(y, P, Q, Md, dofs)
+        _woodbury_correct(y, PT, Q, Md, dofs)
     return y
 
 
@@ -106,14 +110,14 @@ class _Scheme:
         self._md_zero = np.zeros((1, self.dofs.size, self.dofs.size))
 
     def _woodbury(self, Binv):
-        """P = B⁻¹ Jᵀ and Q = J B⁻¹ Jᵀ for the unit-row selector J of `dofs`."""
+        """Pᵀ = (B⁻¹ Jᵀ)ᵀ and Q = J B⁻¹ Jᵀ for the unit-row selector J of `dofs`."""
         n, m = Binv.shape[0], self.dofs.size
         P = np.zeros((n, m))
         ok = self.dofs >= 0
         P[:, ok] = Binv[:, self.dofs[ok]]
         Q = np.zeros((m, m))
         Q[np.ix_(ok, ok)] = Binv[np.ix_(self.dofs[ok], self.dofs[ok])]
-        return np.ascontiguousarray(P), np.ascontiguousarray(Q)
+        return np.ascontiguousarray(P.T), np.ascontiguousarray(Q)
 
     def _md(self, Md):
         return (self._md_zero, False) if Md is None else (np.ascontiguousarray(Md), True)

@@ -20,6 +20,7 @@ all DOFs of a moving force) have unit mass and no coupling, so they stay at rest
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from . import integrators
 from .contact import WheelLayout
@@ -139,6 +140,68 @@ def entry_steps(layout, speeds, dt, entry_x):
     return np.maximum(steps, 0).astype(np.int64)
 
 
+@njit(cache=True)
+def _newmark_vehicles_step(d, v, a, w, wd, wdd, dt, beta, gamma, Ainv, K, C, G, k, c, vehicle, static_force, force):
+    """One Newmark step of every vehicle body (eqs. 2–4 with dampers), each its own 3×3 system, on
+    the wheel motion predicted at n+1 (Taylor, 2nd order); writes the contact force at n+1 (eq. 5
+    less Mu·ẅ). States d, v, a (S, 3V) are advanced in place; Ainv (V, 3, 3) = (M + γdtC + βdt²K)⁻¹.
+    Compiled as one call: it is the vehicles' whole hot path, in process and in every vehicle node."""
+    S, nw = w.shape
+    V = Ainv.shape[0]
+    wp = np.empty(nw)
+    wdp = np.empty(nw)
+    fb = np.empty(3 * V)
+    dp = np.empty(3)
+    vp = np.empty(3)
+    r = np.empty(3)
+    for s in range(S):
+        fb[:] = 0.0
+        for i in range(nw):
+            wp[i] = w[s, i] + dt * wd[s, i] + 0.5 * dt * dt * wdd[s, i]
+            wdp[i] = wd[s, i] + dt * wdd[s, i]
+            g = k[i] * wp[i] + c[i] * wdp[i]          # body generalized force of the wheel's spring and damper
+            b = 3 * vehicle[i]
+            for j in range(3):
+                fb[b + j] += G[i, j] * g
+        for u in range(V):
+            b = 3 * u
+            for j in range(3):
+                dp[j] = d[s, b + j] + dt * v[s, b + j] + (0.5 - beta) * dt * dt * a[s, b + j]
+                vp[j] = v[s, b + j] + (1.0 - gamma) * dt * a[s, b + j]
+            for j in range(3):
+                acc = fb[b + j]
+                for l in range(3):
+                    acc -= K[u, j, l] * dp[l] + C[u, j, l] * vp[l]
+                r[j] = acc
+            for j in range(3):
+                acc = 0.0
+                for l in range(3):
+                    acc += Ainv[u, j, l] * r[l]
+                a[s, b + j] = acc
+                d[s, b + j] = dp[j] + beta * dt * dt * acc
+                v[s, b + j] = vp[j] + gamma * dt * acc
+        for i in range(nw):
+            b = 3 * vehicle[i]
+            z = 0.0
+            zd = 0.0
+            for j in range(3):
+                z += G[i, j] * d[s, b + j]
+                zd += G[i, j] * v[s, b + j]
+            force[s, i] = static_force[i] + k[i] * (wp[i] - z) + c[i] * (wdp[i] - zd)
+
+
+@njit(cache=True)
+def _complete_contact(sent, Mu, wdd, out, tensile):
+    """Eq. (5) completed with the bridge acceleration under the wheels; counts tensile wheels."""
+    S, nw = sent.shape
+    for s in range(S):
+        for i in range(nw):
+            f = sent[s, i] + Mu[i] * wdd[s, i]
+            out[s, i] = f
+            if f < 0.0:
+                tensile[s, i] += 1
+
+
 def _block_diag(stack):
     V, k, _ = stack.shape
     out = np.zeros((V * k, V * k))
@@ -174,6 +237,16 @@ class VehicleComponent:
         self.entry_x = entry_x             # (x at span start for forward, x at span end for reverse)
         self.entered = np.zeros((S, V), bool)
         self.entry_step = entry_steps(layout, self.speeds, dt, entry_x)
+        self._entry_steps = set(np.unique(self.entry_step).tolist())    # steps at which some vehicle enters
+        if not self.integ.explicit:
+            # Newmark, compiled: each vehicle's own 3×3 block of the block-diagonal system
+            blocks = [slice(3 * u, 3 * u + 3) for u in range(V)]
+            self._Ainv = np.ascontiguousarray([self.integ.Ainv[b, b] for b in blocks])
+            self._K = np.ascontiguousarray([self.integ.K[b, b] for b in blocks])
+            self._C = np.ascontiguousarray([self.integ.C[b, b] for b in blocks])
+            self._G = np.ascontiguousarray(fleet.G, float)
+            self._static = np.ascontiguousarray(fleet.static_force, float)
+            self._vehicle = np.ascontiguousarray(fleet.vehicle, np.int64)
         self.tensile_steps = np.zeros((S, nw), np.int64)
         self.step_index = 0
         self.state = None
@@ -195,9 +268,9 @@ class VehicleComponent:
 
     def _apply_entries(self, n, w, wd):
         """Initial bounce, pitch and roll are imposed when a vehicle's first axle enters the span (§5)."""
-        new = self.entry_step == n
-        if not new.any():
+        if n not in self._entry_steps:
             return
+        new = self.entry_step == n
         self.entered |= new
         new &= self.ic.any(axis=1)[:, None]          # cases without initial conditions are left untouched
         if not new.any():
@@ -221,11 +294,11 @@ class VehicleComponent:
         else:
             # Predict the wheel motion at n+1 from the kinematics at n (Taylor, 2nd order),
             # integrate the vehicle to n+1 on it, and send the contact force at n+1.
-            wp = w + dt * wd + 0.5 * dt * dt * wdd
-            wdp = wd + dt * wdd
-            self.integ.step(self.state, self._body_force(wp, wdp))
-            z, zd = self._wheel_motion()
-            force = f.P0 + f.Mu * G_ACC + f.k * (wp - z) + f.c * (wdp - zd)
+            force = np.empty((self.S, f.vehicle.size))
+            d, v, a = self.state
+            _newmark_vehicles_step(d, v, a, np.ascontiguousarray(w), np.ascontiguousarray(wd),
+                                   np.ascontiguousarray(wdd), dt, self.integ.beta, self.integ.gamma, self._Ainv,
+                                   self._K, self._C, self._G, f.k, f.c, self._vehicle, self._static, force)
         self.step_index += 1
         self._sent = force
         return force
@@ -235,8 +308,9 @@ class VehicleComponent:
         under the wheels from the kinematics that followed; counts tensile (lifting) wheels."""
         if self._sent is None:
             return self.contact_force
-        self.contact_force = self._sent + self.fleet.Mu * kinematics[2]
-        self.tensile_steps += self.contact_force < 0
+        self.contact_force = np.empty_like(self._sent)
+        _complete_contact(self._sent, self.fleet.Mu, np.ascontiguousarray(kinematics[2]), self.contact_force,
+                          self.tensile_steps)
         return self.contact_force
 
     def keep(self, mask):
