@@ -116,6 +116,17 @@ class BridgeComponent:
             self._step_constants = (model.deck_dofs, dt, ig.beta, ig.gamma, self._AKT, self._ACT, ig.has_c, ig.AinvT,
                                     mu, self.unsprung is not None)
             self._woodbury = (ig._Pa, ig._Qa)
+            self._warm_up()
+
+    def _warm_up(self):
+        """Load (or compile) the step kernels now, on zero cases, not inside the first step (where a
+        ROS node's lockstep deadline is running)."""
+        n, nw = self.model.n, self.layout.n_wheels
+        e = np.empty((0, n))
+        idx, w = np.empty((0, nw, 4), np.int64), np.empty((0, nw, 4))
+        _newmark_bridge_step(e, e.copy(), e.copy(), np.empty((0, nw)), idx, w, *self._step_constants, self._Md[:0],
+                             *self._woodbury)
+        _weights_at(self._x_start, self._direction, np.empty(0), 0.0, self.contact.deck_x, self.contact.lam, idx, w)
 
     def moving_mass(self, n):
         """Unsprung mass lumped onto the deck joints at step n: Md = Σ Mu_i w_i w_iᵀ, (S, 2nd, 2nd)."""

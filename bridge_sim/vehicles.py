@@ -192,14 +192,18 @@ def _newmark_vehicles_step(d, v, a, w, wd, wdd, dt, beta, gamma, Ainv, K, C, G, 
 
 @njit(cache=True)
 def _complete_contact(sent, Mu, wdd, out, tensile):
-    """Eq. (5) completed with the bridge acceleration under the wheels; counts tensile wheels."""
+    """Eq. (5) completed with the bridge acceleration under the wheels; counts tensile wheels
+    (per case and wheel, and returns how many were tensile now)."""
     S, nw = sent.shape
+    now = 0
     for s in range(S):
         for i in range(nw):
             f = sent[s, i] + Mu[i] * wdd[s, i]
             out[s, i] = f
             if f < 0.0:
                 tensile[s, i] += 1
+                now += 1
+    return now
 
 
 def _block_diag(stack):
@@ -247,11 +251,24 @@ class VehicleComponent:
             self._G = np.ascontiguousarray(fleet.G, float)
             self._static = np.ascontiguousarray(fleet.static_force, float)
             self._vehicle = np.ascontiguousarray(fleet.vehicle, np.int64)
+            self._warm_up()
         self.tensile_steps = np.zeros((S, nw), np.int64)
+        self.tensile_total = 0             # wheel-steps with a tensile contact force, every case (a node's count)
         self.step_index = 0
         self.state = None
         self.contact_force = np.tile(fleet.static_force, (S, 1))   # eq. (5), at the last completed exchange
         self._sent = None
+
+    def _warm_up(self):
+        """Load (or compile) the step kernels now, on zero cases, not inside the first step (where a
+        ROS node's lockstep deadline is running)."""
+        nw = self.fleet.vehicle.size
+        e = np.empty((0, 3 * self.V))
+        w = np.empty((0, nw))
+        _newmark_vehicles_step(e, e.copy(), e.copy(), w, w, w, self.dt, self.integ.beta, self.integ.gamma, self._Ainv,
+                               self._K, self._C, self._G, self.fleet.k, self.fleet.c, self._vehicle, self._static,
+                               w.copy())
+        _complete_contact(w, self.fleet.Mu, w, w.copy(), np.empty((0, nw), np.int64))
 
     # --- helpers
     def _body_force(self, w, wd):
@@ -309,8 +326,8 @@ class VehicleComponent:
         if self._sent is None:
             return self.contact_force
         self.contact_force = np.empty_like(self._sent)
-        _complete_contact(self._sent, self.fleet.Mu, np.ascontiguousarray(kinematics[2]), self.contact_force,
-                          self.tensile_steps)
+        self.tensile_total += _complete_contact(self._sent, self.fleet.Mu, np.ascontiguousarray(kinematics[2]),
+                                                self.contact_force, self.tensile_steps)
         return self.contact_force
 
     def keep(self, mask):
