@@ -82,6 +82,7 @@ class NullVehicle:
         nw = case.wheel_counts[v]
         self.contact_force = np.full((1, nw), 1.0e5)
         self.tensile_steps = np.zeros((1, nw), np.int64)
+        self.tensile_total = 0
         self._body = tuple(np.zeros((1, 1, 3)) for _ in range(3))
 
     def start(self, kin):

@@ -203,11 +203,23 @@ def test_forces_in_fast_path_and_fallback(case):
     ids, counts = list(case.fleet.ids), M.wheel_counts(case.fleet)
     reader = M.ForcesIn(ids, counts, case.dt)
     out = M.ForcesOut("car_2", 1, 8, case.dt)
-    got = reader.read(bytes(out.fill(9, np.arange(8.0) * 1e4, 2)))
+    buf = bytes(out.fill(9, np.arange(8.0) * 1e4, 2))
+    got = reader.read(buf)
     assert (got.step, got.vehicle_id, got.vehicle_index, got.tensile_count) == (9, "car_2", 1, 2)
     np.testing.assert_array_equal(got.force, np.arange(8.0) * 1e4)
+    # The fast path: recognised as vehicle 1's, read into the row only when step and values are good.
+    assert reader.vehicle_of(buf) == 1
+    row = np.full((1, 8), -1.0)
+    assert reader.read_into(buf, 1, 9, row) == (M.OK, 2)
+    np.testing.assert_array_equal(row[0], np.arange(8.0) * 1e4)
+    row[:] = -1.0
+    assert reader.read_into(buf, 1, 10, row)[0] == M.STEP and (row == -1.0).all()
+    nan = np.arange(8.0)
+    nan[5] = np.nan
+    assert reader.read_into(bytes(out.fill(9, nan, 0)), 1, 9, row)[0] == M.NOT_FINITE and (row == -1.0).all()
     # Same length, but the id does not belong to that index: read the long way, and refused.
     spoof = M.ForcesOut("car_1", 1, 8, case.dt)
+    assert reader.read_into(bytes(spoof.fill(9, np.zeros(8), 0)), 1, 9, row)[0] == M.LAYOUT and (row == -1.0).all()
     got = reader.read(bytes(spoof.fill(9, np.zeros(8), 0)))
     assert got.vehicle_id == "car_1" and M.kind_of(M.check_forces(got, 9, ids, counts)) == M.UNKNOWN_VEHICLE
     # Another layout (frame id, 5 wheels): decoded, sizes kept, refused for the size.

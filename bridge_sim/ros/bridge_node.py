@@ -175,6 +175,7 @@ class BridgeNode(Node):
                                                    raw=True)
         raw = lockstep.raw_publisher_fn
         self._publish_kin, self._publish_resp = raw(self.pub_kin), raw(self.pub_resp)
+        self._resp_count = self.pub_resp.handle.get_subscription_count
         self._publish_clock = raw(self.pub_clock) if self.pub_clock else None
         self._publish_state = raw(self.pub_state) if self.pub_state else None
 
@@ -183,7 +184,11 @@ class BridgeNode(Node):
         self.resp_out = messages.ResponseOut(s.model, s.dt)
         self.clock_out = messages.ClockOut(s.dt)
         self.forces = np.zeros((1, s.layout.n_wheels))
+        self.force_rows = [self.forces[:, case.wheels[v]] for v in range(V)]     # views: each vehicle's wheels
+        self.is_remote = np.zeros(V, bool)
+        self.is_remote[remote] = True
         self.got = np.zeros(V, bool)
+        self.waiting = len(remote)
         self.rejected = {k: 0 for k in messages.REJECT_KINDS}
         self.last_rejection = ""
         self.step = 0
@@ -230,7 +235,7 @@ class BridgeNode(Node):
         self._diagnostics(DiagnosticStatus.OK, "started")
         # The vehicles may still be waiting for their state listeners before step 0.
         self._request(0, self.params["step_timeout"] + self.params["match_timeout"])
-        if self.got.all():            # nothing to wait for (every vehicle is inside this node)
+        if self.waiting == 0:         # nothing to wait for (every vehicle is inside this node)
             self._advance()
 
     def _request(self, n, timeout):
@@ -238,6 +243,7 @@ class BridgeNode(Node):
         w, wd, wdd = kin
         self.step = n
         self.got[:] = False
+        self.waiting = len(self.remote)         # vehicle nodes whose forces for step n are still due
         self.forces[:] = 0.0
         pos = self.component.positions(n)[0]
         self._publish_kin(self.kin_out.fill(n, pos, w[0], wd[0], wdd[0]))
@@ -266,6 +272,18 @@ class BridgeNode(Node):
     def _on_forces(self, buf):
         if self.done:
             return
+        # The hot path: a vehicle node's message, in the run, not yet answered, read and checked in one call.
+        v = self.forces_in.vehicle_of(buf)
+        if v is not None and self.deadline is not None and self.is_remote[v] and not self.got[v]:
+            code, tensile = self.forces_in.read_into(buf, v, self.step, self.force_rows[v])
+            if code == messages.OK:
+                self.tensile[v] = tensile
+                self.got[v] = True
+                self.waiting -= 1
+                if self.waiting == 0:
+                    self._advance()
+                return
+        # Anything else is decoded in full, and a reason found for rejecting it.
         try:
             msg = self.forces_in.read(buf)
         except (ValueError, struct.error) as e:
@@ -286,7 +304,8 @@ class BridgeNode(Node):
         self.forces[0, self.case.wheels[i]] = msg.force
         self.tensile[i] = msg.tensile_count
         self.got[i] = True
-        if self.got.all():
+        self.waiting -= 1
+        if self.waiting == 0:
             self._advance()
 
     def _reject(self, reason):
@@ -302,7 +321,7 @@ class BridgeNode(Node):
             self.component.step(self.forces)
             n = self.step + 1
             D = self.component.displacement[0]
-            if not np.isfinite(D).all():
+            if not coupling.all_finite(D):
                 self.fail(f"the solution diverged (non-finite displacements) at step {n}")
                 return
             if n >= self.N:
@@ -322,13 +341,14 @@ class BridgeNode(Node):
             self._publish_response(n)
             if n % self.params["diagnostics_period"] == 0:
                 self._diagnostics(DiagnosticStatus.OK, "running")
-            if not self.got.all():
+            if self.waiting:
                 return
 
     def _publish_response(self, n):
         if self._publish_clock is not None:
             self._publish_clock(self.clock_out.fill(n))
-        self._publish_resp(self.resp_out.fill(n, self.component.displacement[0]))
+        if self._resp_count() or n == 0 or n >= self.N:    # nobody listening: skip the response's linear map
+            self._publish_resp(self.resp_out.fill(n, self.component.displacement[0]))
 
     def tick(self):
         """Deadline check, after every wake-up of the loop."""

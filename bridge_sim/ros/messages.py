@@ -17,6 +17,7 @@ import struct
 from types import SimpleNamespace
 
 import numpy as np
+from numba import njit
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 
@@ -280,39 +281,88 @@ def _header(frame_id):
 
 
 # ---------------------------------------------------------------- incoming, checked
+LAYOUT, OK, STEP, NOT_FINITE = -1, 0, 1, 2      # codes of FixedLayout.read
+
+
+@njit(cache=True)
+def _read_fixed(buf, fixed_at, fixed_val, step_at, want_step, f64_at, finite_from, out):
+    """(code, step) of a raw message of known layout: LAYOUT if a fixed byte differs, STEP if its
+    step is not want_step, NOT_FINITE if a value of the runs from finite_from on is NaN or inf; OK,
+    and only then, the float64 runs starting at f64_at[r] (out.shape[1] values each) are copied
+    into out[r]."""
+    for j in range(fixed_at.size):
+        if buf[fixed_at[j]] != fixed_val[j]:
+            return -1, -1
+    step = np.int64(buf[step_at:step_at + 8].view(np.uint64)[0])
+    if step != want_step:
+        return 1, step
+    k, n = out.shape
+    for r in range(finite_from, k):
+        vals = buf[f64_at[r]:f64_at[r] + 8 * n].view(np.float64)
+        for i in range(n):
+            if not np.isfinite(vals[i]):
+                return 2, step
+    for r in range(k):
+        vals = buf[f64_at[r]:f64_at[r] + 8 * n].view(np.float64)
+        for i in range(n):
+            out[r, i] = vals[i]
+    return 0, step
+
+
+class FixedLayout:
+    """The hot-path reader of a message laid out exactly like a template (same length, same bytes
+    in the ``fixed`` ranges: encapsulation, count words, ids): its step and some float64 runs are
+    checked and read by one compiled call. Anything else is for :func:`decode`."""
+
+    def __init__(self, template, fixed, step_at, f64_at, finite_from=0):
+        tmpl = np.frombuffer(bytes(template), np.uint8)
+        self.length = tmpl.size
+        at = np.concatenate([np.arange(o, o + n) for o, n in [(0, 4)] + list(fixed)]).astype(np.int64)
+        self.fixed_at, self.fixed_val = at, tmpl[at].copy()
+        self.step_at = int(step_at)
+        self.f64_at = np.asarray(f64_at, np.int64)
+        self.finite_from = int(finite_from)
+
+    def read(self, buf, step, out):
+        """(code, step read) and, if OK, the values in out (len(f64_at), n)."""
+        if len(buf) != self.length:
+            return LAYOUT, -1
+        return _read_fixed(np.frombuffer(buf, np.uint8), self.fixed_at, self.fixed_val, self.step_at, step,
+                           self.f64_at, self.finite_from, out)
+
+
 class KinematicsIn:
     """A vehicle's reader of the bridge's WheelKinematics: when a message has exactly the layout the
     bridge of this scenario sends (same length and sequence counts), its wheels' numbers are read at
-    fixed offsets; anything else, and any message read with ``full``, goes through :func:`decode`
-    and :func:`check_kinematics`."""
+    fixed offsets (:class:`FixedLayout`); anything else, and any message read with ``full``, goes
+    through :func:`decode` and :func:`check_kinematics`."""
+
+    FIELDS = ("position", "displacement", "velocity", "acceleration")
 
     def __init__(self, vehicle_ids, wheel_counts, wheels, dt):
         tmpl = KinematicsOut(vehicle_ids, wheel_counts, dt)
-        self.length = len(tmpl.buf)
         off = tmpl.offsets
-        self.step_at = off["step"][0]
         # every count word: frame_id length, ids count, wheel_counts count, the four array counts
-        self.counts = [(off["#" + k], bytes(tmpl.buf[off["#" + k]:off["#" + k] + 4])) for k in
-                       ("frame_id", "vehicle_ids", "wheel_counts", "position", "displacement", "velocity", "acceleration")]
+        counts = [(off["#" + k], 4) for k in ("frame_id", "vehicle_ids", "wheel_counts") + self.FIELDS]
         a, b = wheels.start, wheels.stop
-        self.at = {k: off[k][0] + 8 * a for k in ("position", "displacement", "velocity", "acceleration")}
-        self.n = b - a
+        self.fixed = FixedLayout(tmpl.buf, counts, off["step"][0], [off[k][0] + 8 * a for k in self.FIELDS],
+                                 finite_from=1)        # positions are not checked (as in check_kinematics)
+        self.out = np.zeros((4, b - a))                # this vehicle's rows, overwritten by every read
+        self.kin = (self.out[1:2], self.out[2:3], self.out[3:4])
         self.vehicle_ids, self.wheel_counts, self.wheels = list(vehicle_ids), list(wheel_counts), wheels
 
     def read(self, buf, step, full=False):
         """(step, position, (w, ẇ, ẅ)) of this vehicle's wheels, or (step, None, reason). ``full``:
-        check everything, the vehicle ids too (the fast path trusts the layout)."""
-        if not full and len(buf) == self.length and all(buf[o:o + 4] == c for o, c in self.counts):
-            got = struct.unpack_from("<Q", buf, self.step_at)[0]
-            if got != step:
+        check everything, the vehicle ids too (the fast path trusts the layout). The fast path's
+        arrays are reused by the next read."""
+        if not full:
+            code, got = self.fixed.read(buf, step, self.out)
+            if code == OK:
+                return got, self.out[0], self.kin
+            if code == STEP:
                 return got, None, f"{WRONG_STEP}: kinematics for step {got}, expected step {step}"
-            n, at = self.n, self.at
-            w = np.frombuffer(buf, np.float64, n, at["displacement"])
-            wd = np.frombuffer(buf, np.float64, n, at["velocity"])
-            wdd = np.frombuffer(buf, np.float64, n, at["acceleration"])
-            if not np.isfinite(w.sum() + wd.sum() + wdd.sum()):
+            if code == NOT_FINITE:
                 return got, None, f"{NON_FINITE}: kinematics at step {step} are not finite"
-            return got, np.frombuffer(buf, np.float64, n, at["position"]), (w[None], wd[None], wdd[None])
         try:
             msg = decode(buf, WheelKinematics)
         except (ValueError, struct.error) as e:
@@ -325,34 +375,38 @@ class KinematicsIn:
 
 class ForcesIn:
     """The bridge's reader of WheelContactForces: a message laid out exactly as this scenario's
-    vehicle nodes send it (length, count words, its vehicle's id) is read at fixed offsets; any
-    other goes through :func:`decode`. Either way the result is checked by :func:`check_forces`."""
+    vehicle nodes send it (length, count words, its vehicle's id and index) is checked and read
+    by :meth:`read_into` (:class:`FixedLayout`); any other goes through :meth:`read` (:func:`decode`)
+    and :func:`check_forces`."""
 
     def __init__(self, vehicle_ids, wheel_counts, dt):
-        self.layouts = {}                                # length -> (index offset, {index: layout})
+        self.layouts = {}                                # length -> (index offset, {index: (FixedLayout, tensile offset)})
         for v, (vid, nw) in enumerate(zip(vehicle_ids, wheel_counts)):
             t = ForcesOut(vid, v, nw, dt)
             off = t.offsets
-            words = tuple((off["#" + k], bytes(t.buf[off["#" + k]:off["#" + k] + 4]))
-                          for k in ("frame_id", "vehicle_id", "force"))
-            at, n = off["vehicle_id"]
-            lay = (words, at, bytes(t.buf[at:at + n]), off["step"][0], off["force"][0], nw, off["tensile_count"][0])
-            self.layouts.setdefault(len(t.buf), (off["vehicle_index"][0], {}))[1][v] = lay
+            fixed = [(off["#" + k], 4) for k in ("frame_id", "vehicle_id", "force")]
+            fixed += [(off["vehicle_id"][0], off["vehicle_id"][1]), (off["vehicle_index"][0], 4)]
+            lay = FixedLayout(t.buf, fixed, off["step"][0], [off["force"][0]])
+            self.layouts.setdefault(len(t.buf), (off["vehicle_index"][0], {}))[1][v] = (lay, off["tensile_count"][0])
         self.vehicle_ids, self.wheel_counts = list(vehicle_ids), list(wheel_counts)
+
+    def vehicle_of(self, buf):
+        """The vehicle index of a message laid out as that vehicle's node sends it, else None."""
+        known = self.layouts.get(len(buf))
+        if known is None:
+            return None
+        v = _U32.unpack_from(buf, known[0])[0]
+        return v if v in known[1] else None
+
+    def read_into(self, buf, v, step, out):
+        """(code, tensile_count) for a message of vehicle v (see :meth:`vehicle_of`): the forces go
+        into out (1, n_wheels) only if the code is OK."""
+        lay, tens_at = self.layouts[len(buf)][1][v]
+        code, _ = lay.read(buf, step, out)
+        return code, (_U32.unpack_from(buf, tens_at)[0] if code == OK else 0)
 
     def read(self, buf):
         """A namespace with step, vehicle_id, vehicle_index, force, tensile_count; ValueError if malformed."""
-        known = self.layouts.get(len(buf))
-        if known is not None:
-            v = _U32.unpack_from(buf, known[0])[0]
-            lay = known[1].get(v)
-            if lay is not None:
-                words, at, vid, step_at, force_at, nw, tens_at = lay
-                if buf[at:at + len(vid)] == vid and all(buf[o:o + 4] == c for o, c in words):
-                    return SimpleNamespace(step=struct.unpack_from("<Q", buf, step_at)[0],
-                                           vehicle_id=self.vehicle_ids[v], vehicle_index=v,
-                                           force=np.frombuffer(buf, np.float64, nw, force_at),
-                                           tensile_count=_U32.unpack_from(buf, tens_at)[0])
         return decode(buf, WheelContactForces)
 
 

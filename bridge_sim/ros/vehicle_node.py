@@ -87,6 +87,7 @@ class VehicleNode(Node):
                                                 raw=True)
         self._publish_forces = lockstep.raw_publisher_fn(self.pub_forces)
         self._publish_state = lockstep.raw_publisher_fn(self.pub_state)
+        self._state_count = self.pub_state.handle.get_subscription_count
         self.kin_in = messages.KinematicsIn(case.vehicle_ids, case.wheel_counts, self.wheels, s.dt)
         nw = case.wheel_counts[v]
         self.forces_out = messages.ForcesOut(self.vehicle_id, v, nw, s.dt)
@@ -129,15 +130,20 @@ class VehicleNode(Node):
                               what="vehicle_state subscribers")], self.params["match_timeout"])
         else:
             cf = comp.contact_forces(kin)[0]
-        d, v, a = comp.body_state()
-        state = self.state_out.fill(n, d[0, 0], v[0, 0], a[0, 0], cf, pos)
+        # The state is built and sent only while someone listens (the recorder, a monitor, Foxglove):
+        # before step 0 the node has waited for the `state_subscribers` it was told to expect.
+        state = None
+        if n == 0 or n >= self.N or self._state_count():
+            d, v, a = comp.body_state()
+            state = self.state_out.fill(n, d[0, 0], v[0, 0], a[0, 0], cf, pos)
         if n >= self.N:
             self._publish_state(state)
             self.done = True
             return
         forces = comp.step(kin)
-        self._publish_forces(self.forces_out.fill(n, forces[0], comp.tensile_steps.sum()))
-        self._publish_state(state)
+        self._publish_forces(self.forces_out.fill(n, forces[0], comp.tensile_total))
+        if state is not None:
+            self._publish_state(state)
         self.step = n + 1
 
     def tick(self):
