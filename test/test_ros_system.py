@@ -273,13 +273,17 @@ def test_killed_vehicle_stops_the_bridge_naming_vehicle_and_step(scenario, tmp_p
     system = launcher.RosSystem(scenario, SPEED, "bounce_roll", tmp_path, step_timeout=2.0)
     killed = {}
 
-    def kill_at_100(sys_, codes):
-        if not killed and sys_.collector.last_step >= 100:
-            killed["step"] = sys_.collector.last_step
-            sys_.kill("vehicle_1", signal.SIGKILL)
+    def kill_at_100(step):
+        # Killed from the collector's callback, as the response of step 100 arrives: at any run
+        # speed the kill lands long before the run's end (a supervisor poll could come too late).
+        if not killed and step >= 100:
+            killed["step"] = step
+            system.kill("vehicle_1", signal.SIGKILL)
     try:
+        system._init_local()
+        system.collector.on_step = kill_at_100
         with pytest.raises(launcher.RosRunError) as err:
-            system.run(RUN_TIMEOUT, on_poll=kill_at_100)
+            system.run(RUN_TIMEOUT)
         codes = {n: p.poll() for n, p in system.procs.items()}
     finally:
         system.close()
@@ -288,7 +292,13 @@ def test_killed_vehicle_stops_the_bridge_naming_vehicle_and_step(scenario, tmp_p
                   r"forces for step (\d+) within 2 s", msg)
     assert m, msg
     stopped_at = int(m.group(1))
-    assert killed["step"] <= stopped_at <= killed["step"] + 50
+    # The bridge stopped after the kill and before the end, at the step after vehicle_1's last answer
+    # (its state for step k follows its forces for k). How many steps ran between seeing step 100 and
+    # the kill landing depends only on the machine's speed, so it is not bounded here.
+    ref = reference(scenario, "bounce_roll")
+    assert killed["step"] <= stopped_at < ref["n"]
+    answered = [k for (vid, k) in system.collector.state if vid == "car_2"]
+    assert answered and max(answered) + 1 <= stopped_at
     assert all(c is not None for c in codes.values()), codes
     assert codes["bridge"] == 1 and codes["vehicle_1"] == -signal.SIGKILL
     groups_gone(system)
@@ -299,7 +309,6 @@ def test_killed_vehicle_stops_the_bridge_naming_vehicle_and_step(scenario, tmp_p
     errors = [d for d in system.collector.diagnostics if d["level"] == 2 and d["name"] == DIAG_NAME]
     assert errors and "car_2" in errors[-1]["message"] and f"step {stopped_at}" in errors[-1]["message"]
     # Everything up to the failing step was published and is the in-process run's.
-    ref = reference(scenario, "bounce_roll")
     col = system.collector
     assert sorted(col.response) == list(range(stopped_at + 1))
     got = np.array([col.response[n][0] for n in range(stopped_at + 1)])
