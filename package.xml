@@ -19,6 +19,9 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-pint</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <!-- numba, threadpoolctl, mcap and mcap-ros2-support have no rosdep keys: pip install -r requirements.txt -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -59,3 +59,34 @@ def test_ament_index_python_sees_package(monkeypatch):
     assert Path(packages.get_package_prefix(PKG)).resolve() == PREFIX.resolve()
     share = Path(packages.get_package_share_directory(PKG))
     assert (share / "package.xml").is_file(), f"{share}/package.xml missing: {HINT}"
+
+
+def _colcon_like_install(root):
+    """<root>/install/bridge_sim laid out as colcon installs an ament_python package."""
+    prefix = root / "install" / PKG
+    module = prefix / "lib" / "python3.11" / "site-packages" / PKG
+    module.mkdir(parents=True)
+    (prefix / "share" / PKG / "config" / "scenarios").mkdir(parents=True)
+    (prefix / "lib" / PKG).mkdir()
+    exe = prefix / "lib" / PKG / "bridge_node"
+    exe.write_text("#!/bin/sh\n")
+    exe.chmod(0o755)
+    return prefix, module
+
+
+def test_installed_package_finds_its_share_config_and_executables(tmp_path, monkeypatch):
+    """From a colcon (or pip) install, the built-in config is <prefix>/share/bridge_sim/config and
+    the node executables are <prefix>/lib/bridge_sim/, whatever interpreter runs the package."""
+    from bridge_sim import config
+    from bridge_sim.ros import launcher
+    prefix, module = _colcon_like_install(tmp_path)
+    monkeypatch.setenv("AMENT_PREFIX_PATH", str(tmp_path / "elsewhere"))
+    assert config.install_prefixes(module)[:2] == [prefix, tmp_path / "elsewhere"]
+    assert config._config_dir(module) == prefix / "share" / PKG / "config"
+    # the source tree (this checkout) keeps its own config/
+    assert config._config_dir() == Path(__file__).resolve().parents[1] / "config"
+    monkeypatch.setattr(launcher, "install_prefixes", lambda: config.install_prefixes(module))
+    # the install's own executable comes first (this venv, the interpreter's prefix, has one too)
+    assert launcher.executable("bridge_node") == str(prefix / "lib" / PKG / "bridge_node")
+    with pytest.raises(launcher.RosRunError, match="vehicle_node not found"):
+        launcher.executable("vehicle_node", prefix=prefix)

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import CONFIG_DIR
+from ..config import CONFIG_DIR, install_prefixes
 from ..errors import InputError, SimulationError
 
 PKG = "bridge_sim"
@@ -84,10 +84,15 @@ def ros_env(domain_id, base=None):
 
 
 def executable(exe, prefix=None):
-    path = Path(prefix or sys.prefix) / "lib" / PKG / exe
-    if not os.access(path, os.X_OK):
-        raise RosRunError(f"{path} not found: run scripts/install_ament_layout (or scripts/setup_env)")
-    return str(path)
+    """<prefix>/lib/bridge_sim/<exe>, where `ros2 run` finds it: under `prefix`, else under the
+    prefix this package is installed in (a colcon install), AMENT_PREFIX_PATH or the interpreter's."""
+    prefixes = [Path(prefix)] if prefix else install_prefixes()
+    for p in prefixes:
+        path = p / "lib" / PKG / exe
+        if os.access(path, os.X_OK):
+            return str(path)
+    raise RosRunError(f"{prefixes[0] / 'lib' / PKG / exe} not found: run scripts/install_ament_layout "
+                      f"(or scripts/setup_env)")
 
 
 def _ros_value(v):
