@@ -90,6 +90,11 @@ def cmd_run(args):
         ic = sc.initial_conditions[names.index(args.case)]
     out = _out_dir(args.out)
     if args.mode == "ros":
+        # The nodes read the scenario file themselves: an override here would silently not reach them.
+        for flag, value in (("--dt", args.dt), ("--integrator", args.integrator), ("--coupling", args.coupling)):
+            if value:
+                raise InputError(flag, flag.lstrip("-"), "is not passed to the ROS nodes (they read the scenario file, "
+                                 "and couple partitioned); set solver." + flag.lstrip("-") + " in the scenario instead")
         from .ros.launcher import run_ros
         return run_ros(args.scenario, args.speed or sc.speed_labels[0], ic.name, out, composed=args.composed)
     speeds, labels = sc.speeds[:1], sc.speed_labels[:1]

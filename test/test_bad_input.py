@@ -176,6 +176,10 @@ CASES = [
     ("bare-zero-speed-cli", None, None, "run", ["--speed", "0"], "--speed", "speed", ["'0' has no unit"], None),
     ("kg-speed-cli", None, None, "run", ["--speed", "5 kg"], "--speed", "speed", ["not a speed"], None),
     ("zero-dt-cli", None, None, "run", ["--dt", "0 s"], "--dt", "dt", ["greater than zero"], None),
+    ("dt-with-ros-mode", None, None, "run", ["--mode", "ros", "--dt", "1 ms"], "--dt", "dt",
+     ["not passed to the ROS nodes", "solver.dt"], None),
+    ("coupling-with-ros-mode", None, None, "run", ["--mode", "ros", "--composed", "--coupling", "monolithic"], "--coupling",
+     "coupling", ["not passed to the ROS nodes"], None),
     # central difference beyond its stability limit (the message is checked against 2/ω_max below)
     ("central-difference-dt", "scenario", add(solver={"integrator": "central_difference", "dt": "0.1 s"}), "run", ["--speed", "40 mph"],
      "scenarios", "solver.dt", ["stability limit", "2/ω_max", "newmark"], SUB),
