@@ -79,7 +79,7 @@ def _load(args, speeds=None):
 
 
 def cmd_run(args):
-    from . import analysis, arema, results
+    from . import analysis, results
     from .bridge import BridgeModel
     sc = _load(args, [args.speed] if args.speed else None)
     ic = sc.initial_conditions[0]
@@ -100,14 +100,8 @@ def cmd_run(args):
     speeds, labels = sc.speeds[:1], sc.speed_labels[:1]
     res = analysis.simulate(sc, speeds, labels, ic)[0]
     model = BridgeModel(sc.bridge, condense=sc.solver.condense)
-    limits = arema.scenario_limits(model, sc)
-    girder = sc.bridge.kind == "girder"
-    results.write_impact_csv(out / "impact.csv", [res], sc.outputs.units, girder, limits)
+    md = results.write_tables(out, sc, model, [res])
     path = results.write_history(out, res, sc.outputs.units, args.format or sc.outputs.history_format)
-    msel, jsel = analysis.selection(model, sc)
-    md = results.markdown_table([res], sc.outputs.units, girder, {model.member_ids[i] for i in msel},
-                                {model.joint_ids[j] for j in jsel}, limits)
-    (out / "impact.md").write_text(f"# {sc.name}\n\n{md}")
     print(md)
     if res.tensile_steps:
         print(f"warning: {res.tensile_wheels} wheel(s) had a tensile contact force on {res.tensile_steps} wheel-steps "
@@ -117,7 +111,7 @@ def cmd_run(args):
 
 
 def cmd_sweep(args):
-    from . import analysis, arema, results
+    from . import analysis, report, results
     from .bridge import BridgeModel
     from .coupling import setup
     from .sweep import sweep
@@ -134,27 +128,13 @@ def cmd_sweep(args):
                     history_dir=None if args.no_history or not sc.outputs.history else str(out),
                     history_format=args.format or sc.outputs.history_format, progress=not args.quiet)
     ok = [e["result"] for e in entries if "result" in e]
-    limits = arema.scenario_limits(model, sc)
-    girder = sc.bridge.kind == "girder"
-    results.write_impact_csv(out / "impact.csv", ok, sc.outputs.units, girder, limits)
-    results.write_cases_csv(out / "cases.csv", entries, sc.outputs.units)
-    msel, jsel = analysis.selection(model, sc)
-    md = results.markdown_table(ok, sc.outputs.units, girder, {model.member_ids[i] for i in msel},
-                                {model.joint_ids[j] for j in jsel}, limits)
-    (out / "impact.md").write_text(f"# {sc.name}\n\n{md}")
-    report = getattr(__import__("bridge_sim", fromlist=["report"]), "report", None) if _has_report() else None
-    if report is not None:
-        report.write_report(sc, entries, out)
+    results.write_tables(out, sc, model, ok, entries)
+    report.write_report(sc, entries, out)
     failed = [e for e in entries if "error" in e]
     print(f"{len(ok)} of {len(entries)} cases done; wrote {out / 'impact.csv'}, {out / 'impact.md'}, {out / 'cases.csv'}")
     for e in failed:
         print(f"failed: {e['label']} / {e['ic']}: {e['error']}", file=sys.stderr)
     return 1 if failed else 0
-
-
-def _has_report():
-    import importlib.util
-    return importlib.util.find_spec("bridge_sim.report") is not None
 
 
 def cmd_modes(args):

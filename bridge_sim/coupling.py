@@ -14,7 +14,7 @@ from numba import njit
 from . import integrators
 from .integrators import _woodbury_correct
 from .bridge import BridgeModel
-from .contact import ContactMap, _lumped_mass, _weights
+from .contact import ContactMap, _lumped_mass, _to_deck, _weights
 from .errors import InputError, SimulationError
 from .vehicles import G_ACC, VehicleComponent, build_fleet, entry_steps
 
@@ -37,18 +37,14 @@ def _newmark_bridge_step(d, v, a, forces, idx, w, deck_dofs, dt, beta, gamma, AK
     anew = -np.dot(d, AKT)
     if has_c:
         anew -= np.dot(v, ACT)
-    deck = np.empty(nd2)
+    deck = np.empty((S, nd2))
+    _to_deck(forces, idx, w, deck)                     # eqs. (11)-(12): joint loads, compressive positive
     for s in range(S):
-        deck[:] = 0.0
-        for i in range(forces.shape[1]):
-            f = forces[s, i]
-            for c in range(4):
-                deck[idx[s, i, c]] += w[s, i, c] * f
         for j in range(nd2):
             dof = deck_dofs[j]
-            if dof < 0 or deck[j] == 0.0:
+            if dof < 0 or deck[s, j] == 0.0:
                 continue
-            fj = -deck[j]                              # wheel forces are compressive positive, DOFs up
+            fj = -deck[s, j]                           # DOFs are up positive
             for col in range(n):
                 anew[s, col] += fj * AinvT[dof, col]
     if has_mu:

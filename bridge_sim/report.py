@@ -312,20 +312,24 @@ def _history_file(out_dir, label, ic):
     return p if p.is_file() else None
 
 
+def _impact_percent(grid, ic, key, which):
+    """Per speed of the grid, the largest impact (%) of the members or joints `which` (NaN where
+    the case failed or nothing is finite)."""
+    y = [np.nan] * len(grid.speeds)
+    for k in range(len(grid.speeds)):
+        r = grid.results.get((ic, k))
+        if r is not None:
+            v = np.asarray(r.impact[key], float)[which]
+            y[k] = float(np.nanmax(v)) * 100.0 if np.any(np.isfinite(v)) else np.nan
+    return y
+
+
 def plot_kinds(plots, scenario, grid, model, msel, limits, field_tests, units):
     x = [to_unit(v, "speed", units["speed"]) for v in grid.speeds]
     out = []
     for kind in kinds_of(model, msel):
         members = [i for i in msel if model.member_kinds[i] == kind]
-        series = []
-        for ic in grid.ics:
-            y = [np.nan] * len(grid.speeds)
-            for k in range(len(grid.speeds)):
-                r = grid.results.get((ic, k))
-                if r is not None:
-                    v = np.asarray(r.impact["member_gov"], float)[members]
-                    y[k] = float(np.nanmax(v)) * 100.0 if np.any(np.isfinite(v)) else np.nan
-            series.append((f"analytical, {ic}", y))
+        series = [(f"analytical, {ic}", _impact_percent(grid, ic, "member_gov", members)) for ic in grid.ics]
         lims = sorted({round(float(limits[i]) * 100.0, 6) for i in members})
         lim_lines = [(f"AREMA limit {v:.1f} %", v) for v in lims]
         tests = [(f"field test max {field_tests[kind]:g} %", field_tests[kind])] if kind in field_tests else []
@@ -348,13 +352,8 @@ def plot_nodes(plots, scenario, grid, model, jsel, units):
     series = []
     for near, js in groups.items():
         for ic in grid.ics:
-            y = [np.nan] * len(grid.speeds)
-            for k in range(len(grid.speeds)):
-                r = grid.results.get((ic, k))
-                if r is not None:
-                    v = np.asarray(r.impact["joint_gov"], float)[js]
-                    y[k] = float(np.nanmax(v)) * 100.0 if np.any(np.isfinite(v)) else np.nan
-            series.append((f"node {'/'.join(model.joint_ids[j] for j in js)}, {ic}", y))
+            series.append((f"node {'/'.join(model.joint_ids[j] for j in js)}, {ic}",
+                           _impact_percent(grid, ic, "joint_gov", js)))
     path = plots / "impact_nodes.png"
     plotting.impact_vs_speed(path, x, series, f"{scenario.bridge.name}\ndeflection impact at the designated nodes "
                              "(max of both planes)", units["speed"])

@@ -145,3 +145,24 @@ def write_history(out_dir, result, units, fmt="npz"):
         for k in range(t.size):
             w.writerow([f"{t[k]:.6g}"] + [f"{v:.6g}" for v in jd[k]] + [f"{v:.6g}" for v in mf[k]] + [f"{v:.6g}" for v in ms[k]])
     return path
+
+
+def write_tables(out, scenario, model, cases, entries=None, impact_csv=True):
+    """What `bridge-sim run` and `sweep` write beside the histories: impact.csv (unless another
+    writer, the monitor node, owns it), cases.csv when sweep entries are given, and impact.md with
+    the designated members and joints. Limits are the scenario's (arema.scenario_limits).
+    Returns the Markdown table."""
+    from . import analysis, arema
+    out = Path(out)
+    limits = arema.scenario_limits(model, scenario)
+    girder = scenario.bridge.kind == "girder"
+    units = scenario.outputs.units
+    if impact_csv:
+        write_impact_csv(out / "impact.csv", cases, units, girder, limits)
+    if entries is not None:
+        write_cases_csv(out / "cases.csv", entries, units)
+    msel, jsel = analysis.selection(model, scenario)
+    md = markdown_table(cases, units, girder, {model.member_ids[i] for i in msel},
+                        {model.joint_ids[j] for j in jsel}, limits)
+    (out / "impact.md").write_text(f"# {scenario.name}\n\n{md}")
+    return md

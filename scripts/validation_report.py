@@ -366,7 +366,7 @@ def sha(path):
 # Running
 def run_sweeps(out_root, workers, reuse):
     """{scenario name: entries} for the four scenarios, and {(bridge, variant): entries}."""
-    from bridge_sim import arema, results, report
+    from bridge_sim import results, report
     from bridge_sim.bridge import BridgeModel
     from bridge_sim.config import load_scenario
     from bridge_sim.coupling import setup
@@ -402,14 +402,7 @@ def run_sweeps(out_root, workers, reuse):
         ok = [e["result"] for e in entries]
         if overrides is None:
             # what `bridge-sim sweep` writes, plus the field-test maxima of Table 7 for the report's Table 7
-            limits = arema.scenario_limits(model, sc)
-            results.write_impact_csv(out / "impact.csv", ok, sc.outputs.units, False, limits)
-            results.write_cases_csv(out / "cases.csv", entries, sc.outputs.units)
-            from bridge_sim import analysis
-            msel, jsel = analysis.selection(model, sc)
-            md = results.markdown_table(ok, sc.outputs.units, False, {model.member_ids[i] for i in msel},
-                                        {model.joint_ids[j] for j in jsel}, limits)
-            (out / "impact.md").write_text(f"# {sc.name}\n\n{md}")
+            results.write_tables(out, sc, model, ok, entries)
             bridge = next(b for b in BRIDGES if scen.startswith(b))
             tests = {k: v[2] for k, v in TABLE7[bridge].items()}
             given = getattr(sc.bridge, "test_max_impact", None) or {}

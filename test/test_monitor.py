@@ -153,8 +153,25 @@ def test_static_reference_is_simulates():
                          (ref.joint_max, "joint_max"), (ref.joint_min, "joint_min")):
         assert np.array_equal(mine, res.static[theirs]), theirs
     from bridge_sim.bridge import BridgeModel
-    assert np.array_equal(ref.member_limit, arema.member_limits(BridgeModel(sc.bridge)))
+    assert np.array_equal(ref.member_limit, arema.scenario_limits(BridgeModel(sc.bridge), sc))
     assert ref.member_ids == res.member_ids and ref.joint_ids == res.joint_ids
+
+
+def test_static_reference_limits_are_the_in_process_runs_for_a_ballasted_deck():
+    """Devil's River has a ballasted deck but no damping: the monitor compares with the full AREMA
+    values, as `bridge-sim run` does (arema.scenario_limits), not the 90 % ballasted ones."""
+    from bridge_sim import arema
+    from bridge_sim.bridge import BridgeModel
+    from bridge_sim.config import load_scenario
+    from bridge_sim.ros.monitor_node import static_reference_from_scenario
+    path = str(REPO / "config" / "scenarios" / "devils_river.yaml")
+    sc = load_scenario(path)
+    model = BridgeModel(sc.bridge)
+    assert sc.bridge.deck == "ballasted" and sc.damping.model == "none"
+    ref = static_reference_from_scenario(path)
+    assert np.array_equal(ref.member_limit, arema.scenario_limits(model, sc))
+    assert np.allclose(ref.member_limit, arema.member_limits(model, ballasted=False), rtol=1e-12)
+    assert np.all(ref.member_limit > arema.member_limits(model, ballasted=True))
 
 
 def test_monitor_matches_simulate(ctx, tmp_path):
@@ -195,7 +212,7 @@ def test_monitor_matches_simulate(ctx, tmp_path):
         rel_equal(getattr(e, f"{what}_dynamic_min"), res.dynamic[f"{what}_min"])
         rel_equal(getattr(e, f"{what}_impact_positive"), res.impact[f"{what}_pos"])
         rel_equal(getattr(e, f"{what}_impact_negative"), res.impact[f"{what}_neg"])
-    limits = arema.member_limits(case.model)
+    limits = arema.scenario_limits(case.model, sc)
     assert np.array_equal(e.member_arema_limit, limits)
     assert np.isnan(e.member_impact_negative).any() and not np.isnan(e.member_impact_positive).all()
     # an envelope in mid-run is the running one: that of the responses so far

@@ -130,18 +130,12 @@ class Options:
     collect: bool = True
 
 
-def _available(module):
-    import importlib.util
-    return importlib.util.find_spec(f"bridge_sim.ros.{module}") is not None
-
-
 def node_specs(case, scenario_path, speed, ic_name, out_dir, opt):
     """The nodes of one system with their parameters."""
     common = {"scenario": str(Path(scenario_path).resolve()), "speed": str(speed), "initial_condition": ic_name}
     V = len(case.vehicle_ids)
     remote = list(range(V)) if opt.vehicles == "all" else [int(v) for v in opt.vehicles]
-    monitor = opt.monitor and _available("monitor_node")
-    recorder = opt.recorder and _available("recorder_node")
+    monitor, recorder = opt.monitor, opt.recorder
     listeners = [COLLECTOR] if opt.collect else []
     state_subs = len(listeners) + (1 if recorder else 0)
     out = str(Path(out_dir).resolve())
@@ -647,25 +641,13 @@ def case_result(run):
 
 def write_results(run, fmt=None):
     """impact.csv, impact.md and the history file, as `bridge-sim run` writes them in process."""
-    from .. import analysis, arema, results
+    from .. import results
     sc, model, res = run.case.scenario, run.case.setup.model, run.result
-    limits = arema.member_limits(model)
-    girder = sc.bridge.kind == "girder"
     out = run.out_dir
-    files = []
-    if not run.monitor_csv:
-        # Without a monitor node the launcher writes impact.csv itself (the monitor's otherwise).
-        results.write_impact_csv(out / "impact.csv", [res], sc.outputs.units, girder, limits)
-    files.append(out / "impact.csv")
+    # Without a monitor node the launcher writes impact.csv itself (the monitor's otherwise).
+    md = results.write_tables(out, sc, model, [res], impact_csv=not run.monitor_csv)
     path = results.write_history(out, res, sc.outputs.units, fmt or sc.outputs.history_format)
-    if path:
-        files.append(path)
-    msel, jsel = analysis.selection(model, sc)
-    md = results.markdown_table([res], sc.outputs.units, girder, {model.member_ids[i] for i in msel},
-                                {model.joint_ids[j] for j in jsel}, limits)
-    (out / "impact.md").write_text(f"# {sc.name}\n\n{md}")
-    files.append(out / "impact.md")
-    run.files = files
+    run.files = [out / "impact.csv"] + ([path] if path else []) + [out / "impact.md"]
     return md
 
 
@@ -673,7 +655,7 @@ def run_system(scenario_path, speed, ic_name, out_dir, composed=False, timeout=6
     """Run one system and build its CaseResult (and write its files); returns the RunResult."""
     fn = run_composed if composed else run_separate
     run = fn(scenario_path, speed, ic_name, out_dir, timeout=timeout, **options)
-    run.monitor_csv = options.get("monitor", True) and _available("monitor_node") and (Path(out_dir) / "impact.csv").is_file()
+    run.monitor_csv = options.get("monitor", True) and (Path(out_dir) / "impact.csv").is_file()
     if run.collector is not None:
         run.result = case_result(run)
         if write:

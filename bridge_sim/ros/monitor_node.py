@@ -86,7 +86,7 @@ def static_reference_from_scenario(scenario_path, speed=None, ic_name=None, stea
     model = s.model
     st = static_pass(model, s.fleet, s.layout, s.travel)
     return StaticReference(list(model.member_ids), list(model.joint_ids), st.member_max, st.member_min,
-                           st.joint_max, st.joint_min, np.asarray(arema.member_limits(model, steam=steam), float),
+                           st.joint_max, st.joint_min, np.asarray(arema.scenario_limits(model, sc, steam=steam), float),
                            list(model.member_kinds), list(model.member_planes), list(model.joint_planes),
                            np.asarray(model.stress_divisor, float), sc.bridge.kind == "girder", dict(sc.outputs.units),
                            case.speed, case.speed_label, case.ic.name, sc.bridge.name)
