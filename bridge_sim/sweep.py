@@ -9,7 +9,6 @@ retried once, then reported.
 import collections
 import os
 import threading
-import traceback
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 
@@ -193,6 +192,3 @@ def _run_dask(address, path, batches, args, done, fail):
     finally:
         client.close()
 
-
-def format_traceback(exc):
-    return "".join(traceback.format_exception_only(type(exc), exc)).strip()

@@ -128,50 +128,9 @@ class Loop:
 
 
 # ---------------------------------------------------------------- hot-path helpers
-def publisher_fn(publisher):
-    """The bound C-level publish of an rclpy publisher: skips the per-call type check and handle
-    context manager of ``Publisher.publish`` (the message type is fixed by construction)."""
-    return publisher.handle.publish
-
-
 def raw_publisher_fn(publisher):
     """The C-level publish of already serialized CDR (bytes or bytearray) on an rclpy publisher."""
     return publisher.handle.publish_raw
-
-
-def take_all(subscription):
-    """Every message waiting on a subscription, oldest first (no callbacks)."""
-    out, take = [], subscription.handle.take_message
-    while True:
-        got = take(subscription.msg_type, subscription.raw)
-        if got is None:
-            return out
-        out.append(got[0])
-
-
-def wait_for_messages(context, subscriptions, timeout):
-    """Block until at least one of ``subscriptions`` has a message, or ``timeout`` s pass.
-    Returns the subscriptions that are ready (empty on timeout or shutdown)."""
-    ws = _rclpy.WaitSet(len(subscriptions), 1, 0, 0, 0, 0, context.handle)
-    wake = SignalHandlerGuardCondition(context)
-    try:
-        end = time.monotonic() + timeout
-        while context.ok():
-            left = end - time.monotonic()
-            if left <= 0:
-                return []
-            ws.clear_entities()
-            for s in subscriptions:
-                ws.add_subscription(s.handle)
-            ws.add_guard_condition(wake.handle)
-            ws.wait(int(min(left, SLICE) * 1e9))
-            ready = ws.get_ready_entities("subscription")
-            hit = [s for s in subscriptions if s.handle.pointer in ready]
-            if hit:
-                return hit
-        return []
-    finally:
-        wake.destroy()
 
 
 # ---------------------------------------------------------------- graph matching

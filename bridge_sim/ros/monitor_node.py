@@ -226,7 +226,6 @@ class MonitorNode(Node):
             raise InputError("<parameter>", "scenario", "give a scenario (or a static_reference file) for the static reference")
         self.ref = ref
         self.final_step = None if self.n_steps < 0 else (self.n_steps or None)
-        self.model_checked = False
         self.blocked = False
         self._reset()
         qos = topics.lockstep_qos()
@@ -275,7 +274,6 @@ class MonitorNode(Node):
             self.ref.member_divisor = np.asarray(msg.member_area, float)
         if self.n_steps == 0:
             self.final_step = int(msg.n_steps)
-        self.model_checked = True
         if self.final_step is not None and self.step is not None and self.step >= self.final_step:
             self.publish_envelope()          # the model came after the last response
             self.end()
