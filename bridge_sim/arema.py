@@ -77,9 +77,12 @@ def _near_id(jid, spec):
     return jid[1:] if jid.startswith("F") else jid
 
 
+def ballasted_reduction(scenario):
+    """Whether the 90 % ballasted-deck reduction applies: only when the analysis models damping.
+    R-447 §5.2 compares its undamped results with the full values for the ballasted Devil's River deck."""
+    return scenario.bridge.deck == "ballasted" and scenario.damping.model != "none"
+
+
 def scenario_limits(model, scenario, steam=False):
-    """The limits a scenario's impacts are compared with. The 90 % ballasted-deck reduction is
-    applied only when the analysis models damping: R-447 §5.2 compares its undamped results
-    with the full values for the ballasted Devil's River deck."""
-    ballasted = scenario.bridge.deck == "ballasted" and scenario.damping.model != "none"
-    return member_limits(model, ballasted=ballasted, steam=steam)
+    """The limits a scenario's impacts are compared with (see :func:`ballasted_reduction`)."""
+    return member_limits(model, ballasted=ballasted_reduction(scenario), steam=steam)

@@ -34,7 +34,10 @@ class WheelLayout:
 
     def positions(self, t, speed):
         """Wheel x at time t for speeds (S,) -> (S, n_w)."""
-        return self.x_start + self.direction * (np.asarray(speed, float)[:, None] * t)
+        speeds = np.atleast_1d(np.asarray(speed, float))
+        out = np.empty((speeds.size, self.x_start.size))
+        _positions(self.x_start, self.direction, speeds, float(t), out)
+        return out
 
     def subset(self, vehicles):
         """The layout of some vehicles only (a vehicle node's view)."""
@@ -45,6 +48,22 @@ class WheelLayout:
         return WheelLayout(remap[self.vehicle[keep]], self.x_start[keep], self.direction[keep], self.lateral[keep],
                            self.vehicle_front[vehicles], self.vehicle_direction[vehicles],
                            [self.vehicle_ids[v] for v in vehicles])
+
+
+@njit(cache=True)
+def _positions(x_start, direction, speeds, t, out):
+    """Wheel x at time t, each case at its own constant speed: out (S, n_w)."""
+    for s in range(speeds.size):
+        for i in range(x_start.size):
+            out[s, i] = x_start[i] + direction[i] * (speeds[s] * t)
+
+
+@njit(cache=True)
+def _weights_at(x_start, direction, speeds, t, deck_x, lam, idx, w):
+    """Eqs. (7)–(12) weights of every wheel at time t, for each case's speed (one call per step)."""
+    x = np.empty((speeds.size, x_start.size))
+    _positions(x_start, direction, speeds, t, x)
+    _weights(x, deck_x, lam, idx, w)
 
 
 @njit(cache=True)
@@ -72,17 +91,6 @@ def _weights(x, deck_x, lam, idx, w):
             w[s, i, 1] = alpha * ln                      # near plane, joint k+1
             w[s, i, 2] = beta * lf                       # far plane, joint k'
             w[s, i, 3] = alpha * lf                      # far plane, joint k'+1
-
-
-@njit(cache=True)
-def _at_wheels(deck_values, idx, w, out):
-    S, nw, _ = idx.shape
-    for s in range(S):
-        for i in range(nw):
-            acc = 0.0
-            for c in range(4):
-                acc += w[s, i, c] * deck_values[s, idx[s, i, c]]
-            out[s, i] = acc
 
 
 @njit(cache=True)
@@ -120,7 +128,8 @@ def _to_deck(forces, idx, w, out):
 
 @njit(cache=True)
 def _lumped_mass(idx, w, mass, out):
-    """Md[s] = Σ_i m_i w_i w_iᵀ over the deck joints (the unsprung masses riding the deck)."""
+    """Md[s] = Σ_i m_i w_i w_iᵀ over the deck joints: the unsprung masses riding the deck, their
+    inertia M_u ẅ of eq. (5) carried by the bridge through the weights of eq. (8)."""
     S, nw, _ = idx.shape
     out[:] = 0.0
     for s in range(S):
@@ -140,7 +149,6 @@ class ContactMap:
     def __init__(self, deck_x, plane_spacing, lateral):
         self.deck_x = np.ascontiguousarray(deck_x, float)
         self.n_deck = self.deck_x.size
-        self.panel = np.diff(self.deck_x)
         self.lam = np.ascontiguousarray((np.asarray(lateral, float) + plane_spacing / 2) / plane_spacing)  # λ = d1 / c
 
     def weights(self, x):
@@ -150,13 +158,6 @@ class ContactMap:
         w = np.empty(x.shape + (4,))
         _weights(x, self.deck_x, self.lam, idx, w)
         return idx, w
-
-    @staticmethod
-    def at_wheels(deck_values, idx, w):
-        """Eqs. (7)–(10): wheel values (S, n_w) from deck joint values (S, 2 n_deck)."""
-        out = np.empty(idx.shape[:2])
-        _at_wheels(np.ascontiguousarray(deck_values), idx, w, out)
-        return out
 
     @staticmethod
     def kinematics_at_wheels(d, v, a, deck_dofs, idx, w):

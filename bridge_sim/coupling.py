@@ -10,11 +10,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
+from scipy.linalg import block_diag
 
 from . import integrators
-from .integrators import _woodbury_correct
+from .integrators import _woodbury_correct, newmark_correct, newmark_predict
 from .bridge import BridgeModel
-from .contact import ContactMap, _lumped_mass, _to_deck, _weights
+from .contact import ContactMap, _lumped_mass, _to_deck, _weights_at
 from .errors import InputError, SimulationError
 from .vehicles import G_ACC, VehicleComponent, build_fleet, entry_steps
 
@@ -30,10 +31,7 @@ def _newmark_bridge_step(d, v, a, forces, idx, w, deck_dofs, dt, beta, gamma, AK
     masses riding the deck (eqs. 5, 8) enter through the Woodbury correction (integrators)."""
     S, n = d.shape
     nd2 = deck_dofs.size
-    for s in range(S):
-        for i in range(n):
-            d[s, i] += dt * v[s, i] + (0.5 - beta) * dt * dt * a[s, i]
-            v[s, i] += (1.0 - gamma) * dt * a[s, i]
+    newmark_predict(d, v, a, dt, beta, gamma)
     anew = -np.dot(d, AKT)
     if has_c:
         anew -= np.dot(v, ACT)
@@ -50,25 +48,12 @@ def _newmark_bridge_step(d, v, a, forces, idx, w, deck_dofs, dt, beta, gamma, AK
     if has_mu:
         _lumped_mass(idx, w, unsprung, Md)
         _woodbury_correct(anew, PT, Q, Md, deck_dofs)
-    for s in range(S):
-        for i in range(n):
-            a[s, i] = anew[s, i]
-            d[s, i] += beta * dt * dt * anew[s, i]
-            v[s, i] += gamma * dt * anew[s, i]
-
-
-@njit(cache=True)
-def _weights_at(x_start, direction, speeds, t, deck_x, lam, idx, w):
-    """Eqs. (7)–(12) weights of every wheel at time t, for each case's speed."""
-    x = np.empty((speeds.size, x_start.size))
-    for s in range(speeds.size):
-        for i in range(x_start.size):
-            x[s, i] = x_start[i] + direction[i] * (speeds[s] * t)
-    _weights(x, deck_x, lam, idx, w)
+    newmark_correct(d, v, a, anew, dt, beta, gamma)
 
 
 @njit(cache=True)
 def all_finite(x):
+    """No NaN or inf in x (one compiled pass; it runs every step)."""
     for v in x.flat:
         if not np.isfinite(v):
             return False
@@ -101,8 +86,7 @@ class BridgeComponent:
         f0 = zero if initial_forces is None else self.loads(initial_forces, 0)
         d0 = zero if initial_forces is None else model.static(f0)
         self.state = self.integ.start(d0, zero, f0, self.moving_mass(0))
-        self._fast = not self.integ.explicit
-        if self._fast:
+        if not self.integ.explicit:
             ig = self.integ
             self._AKT = np.ascontiguousarray((ig.Ainv @ ig.K).T)
             self._ACT = np.ascontiguousarray((ig.Ainv @ ig.C).T)
@@ -125,7 +109,7 @@ class BridgeComponent:
         _weights_at(self._x_start, self._direction, np.empty(0), 0.0, self.contact.deck_x, self.contact.lam, idx, w)
 
     def moving_mass(self, n):
-        """Unsprung mass lumped onto the deck joints at step n: Md = Σ Mu_i w_i w_iᵀ, (S, 2nd, 2nd)."""
+        """Unsprung mass lumped onto the deck joints at step n (eqs. 5, 8): Md = Σ Mu_i w_i w_iᵀ, (S, 2nd, 2nd)."""
         if self.unsprung is None:
             return None
         idx, w = self.weights(n)
@@ -133,10 +117,6 @@ class BridgeComponent:
 
     def positions(self, n):
         return self.layout.positions(n * self.dt, self.speeds)
-
-    def sample_positions(self):
-        """Wheel positions at which `kinematics()` samples the bridge (see there)."""
-        return self.positions(self.step_index if self.integ.explicit else self.step_index + 1)
 
     def weights(self, n):
         """Contact weights at step n; each step's are computed once (kinematics and loads share them)."""
@@ -169,7 +149,7 @@ class BridgeComponent:
     def step(self, forces):
         """Advance n -> n+1. Newmark takes the forces at n+1, central difference those at n."""
         n_load = self.step_index if self.integ.explicit else self.step_index + 1
-        if self._fast:
+        if not self.integ.explicit:
             idx, w = self.weights(n_load)
             if forces.shape != idx.shape[:2] or not forces.flags.c_contiguous:
                 forces = np.ascontiguousarray(np.broadcast_to(forces, idx.shape[:2]), float)
@@ -388,9 +368,7 @@ def run_monolithic(case, scenario, ic, recorder, progress=None):
     contact = ContactMap(model.deck_x, model.plane_spacing, layout.lateral)
     Gbig = np.zeros((nw, 3 * V))                               # z = Gbig q
     Gbig[np.arange(nw)[:, None], 3 * fleet.vehicle[:, None] + np.arange(3)] = fleet.G
-    Mv = np.zeros((3 * V, 3 * V))
-    for v in range(V):
-        Mv[3 * v:3 * v + 3, 3 * v:3 * v + 3] = fleet.M[v]
+    Mv = block_diag(*fleet.M)
     explicit = scenario.solver.integrator == "central_difference"
     ic_vec = np.array([ic.bounce, ic.pitch, ic.roll]) if ic is not None else np.zeros(3)
     n_max = int(case.n_steps.max())

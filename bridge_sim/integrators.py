@@ -92,6 +92,28 @@ def _woodbury_correct(y, PT, Q, Md, dofs):
                     y[s, i] -= row[i] * wa
 
 
+@njit(cache=True)
+def newmark_predict(d, v, a, dt, beta, gamma):
+    """Newmark's predictors, in place on states (S, n): d̃ = d + dt v + (½ − β) dt² a, ṽ = v + (1 − γ) dt a."""
+    S, n = d.shape
+    for s in range(S):
+        for i in range(n):
+            d[s, i] += dt * v[s, i] + (0.5 - beta) * dt * dt * a[s, i]
+            v[s, i] += (1.0 - gamma) * dt * a[s, i]
+
+
+@njit(cache=True)
+def newmark_correct(d, v, a, a_new, dt, beta, gamma):
+    """Newmark's correctors, in place: a = a_{n+1}, d = d̃ + β dt² a, v = ṽ + γ dt a."""
+    S, n = d.shape
+    for s in range(S):
+        for i in range(n):
+            x = a_new[s, i]
+            a[s, i] = x
+            d[s, i] += beta * dt * dt * x
+            v[s, i] += gamma * dt * x
+
+
 def _solve_moving(BinvT, r, PT, Q, Md, dofs, has_md):
     """(B + Jᵀ Md J)⁻¹ r for states r (S, n); J selects `dofs` (−1 = a fixed joint)."""
     y = r @ BinvT
@@ -151,16 +173,13 @@ class Newmark(_Scheme):
     def step(self, state, f_next, Md=None):
         """Advance from n to n+1 with the load at n+1 (acceleration form); Md: moving mass at n+1."""
         d, v, a = state
-        dt, g, b = self.dt, self.gamma, self.beta
-        d += dt * v + ((0.5 - b) * dt * dt) * a          # predictors, in place
-        v += ((1 - g) * dt) * a
+        newmark_predict(d, v, a, self.dt, self.beta, self.gamma)
         r = f_next - d @ self.KT
         if self.has_c:
             r -= v @ self.CT
         md, has = self._md(Md)
-        a[:] = _solve_moving(self.AinvT, r, self._Pa, self._Qa, md, self.dofs, has)
-        d += (b * dt * dt) * a
-        v += (g * dt) * a
+        newmark_correct(d, v, a, _solve_moving(self.AinvT, r, self._Pa, self._Qa, md, self.dofs, has),
+                        self.dt, self.beta, self.gamma)
         return state
 
     @staticmethod

@@ -301,7 +301,7 @@ def write_table7(out_dir, scenario, grid, rows, units, reduced):
     md += ["", "Maximum over the designated members of each kind, both planes, every speed and initial condition "
            "(the larger of the tension and compression impacts, §5). AREMA: Chapter 15 §1.3.5, of the member "
            "where the maximum occurs" + (", reduced to 90 % for the ballasted deck." if reduced else
-                                         "; not reduced for a ballasted deck, as R-447 §6 compares undamped results "
+                                         "; not reduced for a ballasted deck, as R-447 §5.2 compares undamped results "
                                          "with the full values." if scenario.bridge.deck == "ballasted" else "."), ""]
     (Path(out_dir) / "table7.md").write_text("\n".join(md))
 
@@ -443,9 +443,7 @@ def write_report(scenario, entries, out_dir, field_tests=None, history_member=No
     msel, jsel = designated(model, scenario)
     girder = scenario.bridge.kind == "girder"
     q = Quantities(r0, msel, units, girder)
-    # R-447 §6: results without structural damping are compared with the full AREMA values even for
-    # a ballasted deck; the 90 % reduction applies only when the analysis models damping.
-    reduced = scenario.bridge.deck == "ballasted" and scenario.damping.model != "none"
+    reduced = arema.ballasted_reduction(scenario)
     limits = arema.scenario_limits(model, scenario)
     items = _items(model, msel, jsel)
     ic_specs = {c.name: c for c in scenario.initial_conditions}

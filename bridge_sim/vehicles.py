@@ -21,9 +21,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
+from scipy.linalg import block_diag
 
 from . import integrators
 from .contact import WheelLayout
+from .integrators import newmark_correct, newmark_predict
 
 G_ACC = 9.80665
 
@@ -148,38 +150,35 @@ def _newmark_vehicles_step(d, v, a, w, wd, wdd, dt, beta, gamma, Ainv, K, C, G, 
     Compiled as one call: it is the vehicles' whole hot path, in process and in every vehicle node."""
     S, nw = w.shape
     V = Ainv.shape[0]
-    wp = np.empty(nw)
-    wdp = np.empty(nw)
+    wp = np.empty((S, nw))
+    wdp = np.empty((S, nw))
+    a_new = np.empty_like(a)
     fb = np.empty(3 * V)
-    dp = np.empty(3)
-    vp = np.empty(3)
     r = np.empty(3)
+    newmark_predict(d, v, a, dt, beta, gamma)     # d, v now hold the predictors d̃, ṽ
     for s in range(S):
         fb[:] = 0.0
         for i in range(nw):
-            wp[i] = w[s, i] + dt * wd[s, i] + 0.5 * dt * dt * wdd[s, i]
-            wdp[i] = wd[s, i] + dt * wdd[s, i]
-            g = k[i] * wp[i] + c[i] * wdp[i]          # body generalized force of the wheel's spring and damper
+            wp[s, i] = w[s, i] + dt * wd[s, i] + 0.5 * dt * dt * wdd[s, i]
+            wdp[s, i] = wd[s, i] + dt * wdd[s, i]
+            g = k[i] * wp[s, i] + c[i] * wdp[s, i]    # body generalized force of the wheel's spring and damper
             b = 3 * vehicle[i]
             for j in range(3):
                 fb[b + j] += G[i, j] * g
         for u in range(V):
             b = 3 * u
             for j in range(3):
-                dp[j] = d[s, b + j] + dt * v[s, b + j] + (0.5 - beta) * dt * dt * a[s, b + j]
-                vp[j] = v[s, b + j] + (1.0 - gamma) * dt * a[s, b + j]
-            for j in range(3):
                 acc = fb[b + j]
                 for l in range(3):
-                    acc -= K[u, j, l] * dp[l] + C[u, j, l] * vp[l]
+                    acc -= K[u, j, l] * d[s, b + l] + C[u, j, l] * v[s, b + l]
                 r[j] = acc
             for j in range(3):
                 acc = 0.0
                 for l in range(3):
                     acc += Ainv[u, j, l] * r[l]
-                a[s, b + j] = acc
-                d[s, b + j] = dp[j] + beta * dt * dt * acc
-                v[s, b + j] = vp[j] + gamma * dt * acc
+                a_new[s, b + j] = acc
+    newmark_correct(d, v, a, a_new, dt, beta, gamma)
+    for s in range(S):
         for i in range(nw):
             b = 3 * vehicle[i]
             z = 0.0
@@ -187,7 +186,7 @@ def _newmark_vehicles_step(d, v, a, w, wd, wdd, dt, beta, gamma, Ainv, K, C, G, 
             for j in range(3):
                 z += G[i, j] * d[s, b + j]
                 zd += G[i, j] * v[s, b + j]
-            force[s, i] = static_force[i] + k[i] * (wp[i] - z) + c[i] * (wdp[i] - zd)
+            force[s, i] = static_force[i] + k[i] * (wp[s, i] - z) + c[i] * (wdp[s, i] - zd)
 
 
 @njit(cache=True)
@@ -206,14 +205,6 @@ def _complete_contact(sent, Mu, wdd, out, tensile):
     return now
 
 
-def _block_diag(stack):
-    V, k, _ = stack.shape
-    out = np.zeros((V * k, V * k))
-    for v in range(V):
-        out[v * k:(v + 1) * k, v * k:(v + 1) * k] = stack[v]
-    return out
-
-
 class VehicleComponent:
     """Integrates a set of vehicles (one, or all of them) for a batch of S cases.
 
@@ -227,7 +218,7 @@ class VehicleComponent:
         S, V = self.speeds.size, len(fleet.ids)
         self.S, self.V = S, V
         # Block-diagonal (3V × 3V) matrices, states (S, 3V): plain 2-D algebra on the hot path.
-        self.integ = integrators.make(scheme, _block_diag(fleet.M), _block_diag(fleet.C), _block_diag(fleet.K), dt)
+        self.integ = integrators.make(scheme, block_diag(*fleet.M), block_diag(*fleet.C), block_diag(*fleet.K), dt)
         nw = fleet.vehicle.size
         E = np.zeros((V, nw))
         E[fleet.vehicle, np.arange(nw)] = 1.0
@@ -239,15 +230,13 @@ class VehicleComponent:
         ics = initial_condition if isinstance(initial_condition, (list, tuple)) else [initial_condition] * S
         self.ic = np.array([[0.0, 0.0, 0.0] if c is None else [c.bounce, c.pitch, c.roll] for c in ics])   # (S, 3)
         self.entry_x = entry_x             # (x at span start for forward, x at span end for reverse)
-        self.entered = np.zeros((S, V), bool)
         self.entry_step = entry_steps(layout, self.speeds, dt, entry_x)
         self._entry_steps = set(np.unique(self.entry_step).tolist())    # steps at which some vehicle enters
         if not self.integ.explicit:
-            # Newmark, compiled: each vehicle's own 3×3 block of the block-diagonal system
+            # Newmark, compiled: each vehicle its own 3×3 system (the blocks of the block-diagonal one)
             blocks = [slice(3 * u, 3 * u + 3) for u in range(V)]
             self._Ainv = np.ascontiguousarray([self.integ.Ainv[b, b] for b in blocks])
-            self._K = np.ascontiguousarray([self.integ.K[b, b] for b in blocks])
-            self._C = np.ascontiguousarray([self.integ.C[b, b] for b in blocks])
+            self._K, self._C = np.ascontiguousarray(fleet.K, float), np.ascontiguousarray(fleet.C, float)
             self._G = np.ascontiguousarray(fleet.G, float)
             self._static = np.ascontiguousarray(fleet.static_force, float)
             self._vehicle = np.ascontiguousarray(fleet.vehicle, np.int64)
@@ -288,7 +277,6 @@ class VehicleComponent:
         if n not in self._entry_steps:
             return
         new = self.entry_step == n
-        self.entered |= new
         new &= self.ic.any(axis=1)[:, None]          # cases without initial conditions are left untouched
         if not new.any():
             return
@@ -306,7 +294,7 @@ class VehicleComponent:
         # Sent: eq. (5) less the unsprung inertia Mu·ẅ, which the bridge carries implicitly.
         if self.integ.explicit:
             z, zd = self._wheel_motion()
-            force = f.P0 + f.Mu * G_ACC + f.k * (w - z) + f.c * (wd - zd)
+            force = f.static_force + f.k * (w - z) + f.c * (wd - zd)
             self.integ.step(self.state, self._body_force(w, wd))
         else:
             # Predict the wheel motion at n+1 from the kinematics at n (Taylor, 2nd order),
@@ -335,7 +323,7 @@ class VehicleComponent:
         self.speeds = self.speeds[mask]
         self.S = self.speeds.size
         self.state = [x[mask] for x in self.state]
-        for name in ("entered", "entry_step", "tensile_steps", "contact_force", "ic"):
+        for name in ("entry_step", "tensile_steps", "contact_force", "ic"):
             setattr(self, name, getattr(self, name)[mask])
         if self._sent is not None:
             self._sent = self._sent[mask]

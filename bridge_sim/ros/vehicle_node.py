@@ -78,8 +78,6 @@ class VehicleNode(Node):
         self.component = case.vehicle_component([v])
         s = case.setup
         self.dt, self.N = s.dt, case.n_steps
-        self.x_start = s.layout.x_start[self.wheels]
-        self.x_dir = s.layout.direction[self.wheels]
         qos = topics.lockstep_qos()
         self.pub_forces = self.create_publisher(WheelContactForces, topics.CONTACT_FORCES, qos)
         self.pub_state = self.create_publisher(VehicleState, topics.VEHICLE_STATE, qos)
@@ -109,7 +107,7 @@ class VehicleNode(Node):
             return
         if reason is None and n <= 1:
             # Same scenario, speed and dt on both sides: the wheel positions must agree.
-            own = self.x_start + self.x_dir * (self.case.speed * n * self.dt)
+            own = self.component.layout.positions(n * self.dt, self.component.speeds)[0]
             if not np.allclose(pos, own, rtol=0, atol=1e-9 * max(1.0, float(np.abs(own).max()))):
                 reason = (f"wrong_step: the bridge's wheel positions at step {n} differ from this node's "
                           f"(different scenario, speed or dt?)")
