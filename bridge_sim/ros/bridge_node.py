@@ -294,7 +294,7 @@ class BridgeNode(Node):
             return
         reason = messages.check_forces(msg, self.step, self.case.vehicle_ids, self.case.wheel_counts)
         i = msg.vehicle_index
-        if reason is None and (i not in self.remote):
+        if reason is None and not self.is_remote[i]:
             reason = f"{messages.UNKNOWN_VEHICLE}: vehicle {msg.vehicle_id} is integrated inside the bridge node"
         if reason is None and self.got[i]:
             reason = f"{messages.DUPLICATE}: second set of forces of vehicle {msg.vehicle_id} for step {msg.step}"
@@ -326,15 +326,10 @@ class BridgeNode(Node):
                 return
             if n >= self.N:
                 # Final kinematics: the vehicles publish their last state and finish; nothing is awaited.
-                self._publish_response(n)
-                kin = self.component.kinematics()
-                pos = self.component.positions(n)[0]
-                self.step = n
-                self._publish_kin(self.kin_out.fill(n, pos, kin[0][0], kin[1][0], kin[2][0]))
-                if self.local:
-                    self._step_local(n, kin, pos)
+                self._request(n, 0.0)
                 self.deadline = None
                 self.done = True
+                self._publish_response(n)
                 return
             # The next request first (the vehicles work on it meanwhile), then /clock and the response.
             self._request(n, self.params["step_timeout"])

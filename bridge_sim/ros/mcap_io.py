@@ -28,7 +28,6 @@ import json
 import os
 import re
 import struct
-import sys
 import threading
 import time
 import zlib
@@ -73,15 +72,14 @@ def message_class(name):
 
 
 def share_directory(package):
-    """share/<package> of an installed ROS package: from AMENT_PREFIX_PATH, else next to its Python
-    module (<prefix>/lib/pythonX.Y/site-packages/<package> -> <prefix>/share/<package>)."""
-    prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    """share/<package> of an installed ROS package: under the prefix its Python module is installed
+    in (<prefix>/lib/pythonX.Y/site-packages/<package>), else AMENT_PREFIX_PATH, else sys.prefix."""
+    from ..config import install_prefixes
     try:
-        mod = importlib.import_module(package)
-        prefixes.append(str(Path(mod.__file__).resolve().parents[4]))
-    except (ImportError, TypeError, IndexError):
-        pass
-    prefixes.append(sys.prefix)
+        module_dir = Path(importlib.import_module(package).__file__).resolve().parent
+    except (ImportError, TypeError):
+        module_dir = Path("/")                 # no module: only the environment's prefixes
+    prefixes = install_prefixes(module_dir)
     for prefix in prefixes:
         d = Path(prefix) / "share" / package
         if d.is_dir():

@@ -27,7 +27,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ..errors import InputError
-from . import mcap_io, topics
+from . import mcap_io, messages, topics
 
 IGNORED = {"/rosout", "/parameter_events"}
 
@@ -226,8 +226,7 @@ class RecorderNode(Node):
             from rclpy.serialization import deserialize_message
             self.final_step = int(deserialize_message(data, cls).n_steps)
         elif full == self.resp_topic:
-            from rclpy.serialization import deserialize_message
-            self.last_step = int(deserialize_message(data, cls).step)
+            self.last_step = int(messages.decode(data, cls).step)     # the step only: no full rclpy deserialization
             self.writer.end_step()
             self._last_flush = time.monotonic()
         if (not self.ended and self.final_step is not None and self.last_step is not None

@@ -34,5 +34,4 @@ def clock_qos():
     """Reliable, keep-all (as the lockstep topics): matches both reliable and best-effort /clock
     subscribers, and a reliable one that lags (the recorder) still gets every tick; a keep-last
     writer would overwrite ticks it has not delivered yet once the lockstep runs ahead of it."""
-    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-    return QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE, depth=1000)
+    return lockstep_qos()
