@@ -16,6 +16,7 @@ import pytest
 
 from bridge_sim.ros.launcher import DomainLease
 from bridge_sim.ros import lockstep, mcap_io, topics
+from ros_helpers import model_msg_of, params, partitioned_dofs, response_msgs
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIO = str(REPO / "config" / "scenarios" / "test_warren.yaml")
@@ -34,11 +35,6 @@ def ctx():
     rclpy.init(context=c, domain_id=DOMAIN)
     yield c
     rclpy.shutdown(context=c)
-
-
-def params(**kw):
-    from rclpy.parameter import Parameter
-    return [Parameter(k, value=v) for k, v in kw.items()]
 
 
 class Listener:
@@ -82,35 +78,13 @@ def run(ctx, monitor, listener, feed, final_step):
         feed()
         th.join(120)
         assert not th.is_alive() and done(), "the monitor did not finish"
-        # the final diagnostics follow the final envelope; give them a moment
-        end = time.monotonic() + 2
+        # the final diagnostics follow the final envelope: wait for them (bounded, ends when they come)
+        end = time.monotonic() + 30
         while time.monotonic() < end and not any(d.header.stamp == listener.envelopes[-1].header.stamp
                                                  for d in listener.diagnostics[-1:]):
             loop.spin_once(0.05)
     finally:
         loop.close()
-
-
-def response_msgs(model, dt, Ds):
-    """BridgeResponse of each step's DOF vector, built here from the model's output rows."""
-    from bridge_sim_msgs.msg import BridgeResponse
-    out = []
-    for n, D in enumerate(Ds):
-        force = model.R @ D
-        m = BridgeResponse(step=n, joint_deflection=(-model.Jv @ D).tolist(), joint_displacement_x=(model.Ju @ D).tolist(),
-                           member_force=force.tolist(), member_stress=(force / model.stress_divisor).tolist())
-        m.header.stamp.sec, m.header.stamp.nanosec = divmod(int(round(n * dt * 1e9)), 1_000_000_000)
-        out.append(m)
-    return out
-
-
-def model_msg_of(case):
-    from bridge_sim_msgs.msg import BridgeModel
-    m = case.model
-    return BridgeModel(name=m.spec.name, joint_ids=list(m.joint_ids), member_ids=list(m.member_ids),
-                       member_kinds=list(m.member_kinds), member_planes=list(m.member_planes),
-                       joint_planes=list(m.joint_planes), member_area=np.asarray(m.member_area, float).tolist(),
-                       dt=float(case.dt), n_steps=int(case.n_steps[0]))
 
 
 def engine_responses(speed=SPEED, ic=IC):
@@ -121,16 +95,8 @@ def engine_responses(speed=SPEED, ic=IC):
     sc = load_scenario(SCENARIO)
     v, _ = parse_speed(speed, sc)
     case = coupling.setup(sc, [v])
-
-    class Capture(coupling.Recorder):
-        def record(self, n, t, D, active, body=None, contact=None, rows=None):
-            super().record(n, t, D, active, body, contact, rows=rows)
-            self.out.append(D[0].copy())
-
-    rec = Capture(case.model, 1, int(case.n_steps[0]), [], [], False)
-    rec.out = []
-    coupling.run_partitioned(case, sc, find_ic(sc, ic), rec)
-    return sc, v, case, model_msg_of(case), response_msgs(case.model, case.dt, rec.out)
+    Ds = partitioned_dofs(case, sc, find_ic(sc, ic))
+    return sc, v, case, model_msg_of(case), response_msgs(case.model, case.dt, Ds)
 
 
 def rel_equal(a, b, rtol=1e-12):

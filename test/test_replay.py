@@ -18,8 +18,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bridge_sim.ros.launcher import DomainLease
 from bridge_sim.ros import lockstep, mcap_io, topics
+from bridge_sim.ros.launcher import DomainLease, ros_env as launcher_env
+from ros_helpers import model_msg_of, params, partitioned_dofs, response_msgs
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIO = str(REPO / "config" / "scenarios" / "test_warren.yaml")
@@ -42,18 +43,12 @@ def ctx():
 
 
 def ros_env():
-    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
-    env.pop("ROS_LOCALHOST_ONLY", None)
-    return env
+    return launcher_env(DOMAIN)
 
 
-def params(**kw):
-    from rclpy.parameter import Parameter
-    return [Parameter(k, value=v) for k, v in kw.items()]
-
-
-def replayed_monitor(ctx, bag, monitor_params, replay_kwargs=None, clock_listener=False):
-    """A monitor (and optionally a /clock listener) spun here while replay() runs in a thread."""
+def replayed_monitor(ctx, bag, monitor_params, replay_kwargs=None, clock_listener=0):
+    """A monitor (and, given how many ticks to expect, a /clock listener) spun here while replay()
+    runs in a thread."""
     import rclpy
     from rosgraph_msgs.msg import Clock
     from bridge_sim.ros.monitor_node import MonitorNode
@@ -81,35 +76,15 @@ def replayed_monitor(ctx, bag, monitor_params, replay_kwargs=None, clock_listene
         th.join(60)
         assert not th.is_alive() and "error" not in out, out
         if clock_listener:
-            loop.spin_until(lambda: False, timeout=0.3)
+            # every tick to the listener, and the last to the monitor's clock (bounded wait)
+            loop.spin_until(lambda: len(clocks) >= clock_listener and mon.get_clock().now().nanoseconds
+                            == clocks[-1].clock.sec * 10**9 + clocks[-1].clock.nanosec, timeout=30)
         mon.sim_now_ns = mon.get_clock().now().nanoseconds      # /clock time, if use_sim_time
     finally:
         loop.close()
         for n in nodes:
             n.destroy_node()
     return mon, out["n"], clocks
-
-
-def response_msgs(model, dt, Ds):
-    """BridgeResponse of each step's DOF vector, built here from the model's output rows."""
-    from bridge_sim_msgs.msg import BridgeResponse
-    out = []
-    for n, D in enumerate(Ds):
-        force = model.R @ D
-        m = BridgeResponse(step=n, joint_deflection=(-model.Jv @ D).tolist(), joint_displacement_x=(model.Ju @ D).tolist(),
-                           member_force=force.tolist(), member_stress=(force / model.stress_divisor).tolist())
-        m.header.stamp.sec, m.header.stamp.nanosec = divmod(int(round(n * dt * 1e9)), 1_000_000_000)
-        out.append(m)
-    return out
-
-
-def model_msg_of(case):
-    from bridge_sim_msgs.msg import BridgeModel
-    m = case.model
-    return BridgeModel(name=m.spec.name, joint_ids=list(m.joint_ids), member_ids=list(m.member_ids),
-                       member_kinds=list(m.member_kinds), member_planes=list(m.member_planes),
-                       joint_planes=list(m.joint_planes), member_area=np.asarray(m.member_area, float).tolist(),
-                       dt=float(case.dt), n_steps=int(case.n_steps[0]))
 
 
 # ---------------------------------------------------------------- synthesized recording
@@ -122,15 +97,7 @@ def test_replay_synthesized_recording(ctx, tmp_path):
     v, _ = parse_speed(SPEED, sc)
     case = coupling.setup(sc, [v])
     N = int(case.n_steps[0])
-
-    class Capture(coupling.Recorder):
-        def record(self, n, t, D, active, body=None, contact=None, rows=None):
-            super().record(n, t, D, active, body, contact, rows=rows)
-            self.out.append(D[0].copy())
-
-    rec = Capture(case.model, 1, N, [], [], False)
-    rec.out = []
-    coupling.run_partitioned(case, sc, sc.initial_conditions[0], rec)
+    Ds = partitioned_dofs(case, sc, sc.initial_conditions[0])
     bag = tmp_path / "synth"
     with mcap_io.McapWriter(bag) as w:
         w.add_topic("/bridge_model", "bridge_sim_msgs/msg/BridgeModel", [topics.latched_qos()])
@@ -138,13 +105,13 @@ def test_replay_synthesized_recording(ctx, tmp_path):
         w.add_topic("/clock", Clock, [topics.clock_qos()])
         w.write("/bridge_model", model_msg_of(case))
         clock = Clock()
-        for m in response_msgs(case.model, case.dt, rec.out):
+        for m in response_msgs(case.model, case.dt, Ds):
             clock.clock = m.header.stamp
             w.write("/clock", clock)
             w.write("/bridge_response", m)
             w.end_step()
     mon, n_pub, clocks = replayed_monitor(ctx, bag, dict(scenario=SCENARIO, speed=SPEED, use_sim_time=True),
-                                          dict(rate=0.0), clock_listener=True)
+                                          dict(rate=0.0), clock_listener=N + 1)
     assert n_pub == 1 + (N + 1)                                  # /clock is regenerated, not republished
     res = analysis.simulate(sc, speeds=[v], labels=[SPEED], ic=sc.initial_conditions[0])[0]
     e = mon.envelope()

@@ -161,10 +161,10 @@ def test_separate_processes_match_in_process_run(scenario, tmp_path):
     assert_matches(run, scenario, "bounce_roll")
     no_rejections(run)
     assert sorted(run.collector.response) == list(range(456))
-    if "recorder" in run.returncodes:
-        from bridge_sim.ros import mcap_io
-        steps = [r.message.step for r in mcap_io.read_messages(tmp_path / launcher.RECORDING, ["/bridge_response"])]
-        assert steps == list(range(456))
+    assert "recorder" in run.returncodes                     # the recorder is part of every default system
+    from bridge_sim.ros import mcap_io
+    steps = [r.message.step for r in mcap_io.read_messages(tmp_path / launcher.RECORDING, ["/bridge_response"])]
+    assert steps == list(range(456))
 
 
 # ---------------------------------------------------------------- (b) namespaces in one domain
@@ -313,12 +313,12 @@ def test_killed_vehicle_stops_the_bridge_naming_vehicle_and_step(scenario, tmp_p
     assert sorted(col.response) == list(range(stopped_at + 1))
     got = np.array([col.response[n][0] for n in range(stopped_at + 1)])
     assert_rel(got, ref["defl"][:stopped_at + 1], "deflection before the failure")
-    if "recorder" in codes:
-        from bridge_sim.ros import mcap_io
-        recs = mcap_io.read_messages(tmp_path / launcher.RECORDING, ["/bridge_response"])
-        assert [r.message.step for r in recs] == list(range(stopped_at + 1))
-        assert_rel([messages.f64(r.message.joint_deflection) for r in recs], ref["defl"][:stopped_at + 1],
-                   "recorded deflection before the failure")
+    assert "recorder" in codes                     # the recorder is part of every default system
+    from bridge_sim.ros import mcap_io
+    recs = mcap_io.read_messages(tmp_path / launcher.RECORDING, ["/bridge_response"])
+    assert [r.message.step for r in recs] == list(range(stopped_at + 1))
+    assert_rel([messages.f64(r.message.joint_deflection) for r in recs], ref["defl"][:stopped_at + 1],
+               "recorded deflection before the failure")
 
 
 # ---------------------------------------------------------------- (e) bad messages

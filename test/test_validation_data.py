@@ -50,11 +50,10 @@ def _table_rows(lines, n):
     return out
 
 
-@pytest.mark.parametrize("table, what, iid", [
-    (3, "members", "3"), (3, "members", "22"), (3, "nodes", "4"),
-    (6, "members", "21"), (6, "members", "30"), (6, "nodes", "8"),
-])
+@pytest.mark.parametrize("table, what, iid", [(n, what, str(r[0])) for n in (3, 4, 5, 6)
+                                                for what in ("members", "nodes") for r in V.TABLES[n][what]])
 def test_table_rows_match_the_text(seed_lines, table, what, iid):
+    """Every transcribed row of Tables 3-6: static range and the five dynamic / impact cells."""
     text = _table_rows(seed_lines, table)[(what, iid)]
     t = V.TABLES[table]
     row = next(r for r in t[what] if str(r[0]) == iid)
