@@ -62,6 +62,32 @@ def _with_far(ids, all_ids, offset):
     return out
 
 
+def case_result(model, scenario, st, selected, speed, label, ic_name, dt, n_steps, dyn, tensile, histories=None):
+    """A CaseResult from a run's envelopes `dyn` and the static pass `st`: impacts of both signs
+    (§5). `histories`, kept when outputs.history: (t, joint deflections, member forces) of the
+    selected joints and members, and optionally (vehicle states, contact forces, vehicle ids).
+    Used alike by the in-process run and by the ROS launcher's collected streams."""
+    msel, jsel = selected
+    static = {"member_max": st.member_max, "member_min": st.member_min, "joint_max": st.joint_max, "joint_min": st.joint_min}
+    imp = {}
+    for what in ("member", "joint"):
+        p, n_, g = impact(dyn[f"{what}_max"], dyn[f"{what}_min"], static[f"{what}_max"], static[f"{what}_min"])
+        imp[f"{what}_pos"], imp[f"{what}_neg"], imp[f"{what}_gov"] = p, n_, g
+    hist = {}
+    if scenario.outputs.history and histories is not None:
+        t, joint, member, *vehicles = histories
+        hist = {"t": t, "joint_deflection": joint, "member_force": member,
+                "member_stress": member / model.stress_divisor[msel],
+                "joint_ids": [model.joint_ids[j] for j in jsel], "member_ids": [model.member_ids[m] for m in msel],
+                "static_s": st.s, "static_joint": st.joint[:, jsel], "static_member": st.member[:, msel]}
+        if vehicles and vehicles[0] is not None:
+            body, contact, vehicle_ids = vehicles
+            hist.update(vehicle_state=body, contact_force=contact, vehicle_ids=list(vehicle_ids))
+    return CaseResult(float(speed), label, ic_name, dt, int(n_steps), model.member_ids, model.member_kinds,
+                      model.member_planes, model.joint_ids, model.joint_planes, model.stress_divisor, static, dyn, imp,
+                      int(tensile.sum()), int((tensile > 0).sum()), hist)
+
+
 def simulate(scenario, speeds=None, labels=None, ic=None, model=None, progress=None):
     """Run one initial condition at several speeds; returns one CaseResult per speed."""
     speeds = list(scenario.speeds if speeds is None else speeds)
@@ -72,7 +98,6 @@ def simulate(scenario, speeds=None, labels=None, ic=None, model=None, progress=N
     model = case.model
     msel, jsel = selection(model, scenario)
     st = static_pass(model, case.fleet, case.layout, case.travel)
-    static = {"member_max": st.member_max, "member_min": st.member_min, "joint_max": st.joint_max, "joint_min": st.joint_min}
     out = scenario.outputs
     if scenario.solver.coupling == "partitioned":
         batches = [case]
@@ -88,25 +113,13 @@ def simulate(scenario, speeds=None, labels=None, ic=None, model=None, progress=N
             tensile = run(b, scenario, ics if b is case else ics[k], rec, progress)
         for s in range(b.speeds.size):
             i = s if b is case else k
-            dyn = {k: v[s] for k, v in rec.env.items()}
-            imp = {}
-            for what in ("member", "joint"):
-                p, n_, g = impact(dyn[f"{what}_max"], dyn[f"{what}_min"], static[f"{what}_max"], static[f"{what}_min"])
-                imp[f"{what}_pos"], imp[f"{what}_neg"], imp[f"{what}_gov"] = p, n_, g
-            hist = {}
+            dyn = {key: v[s] for key, v in rec.env.items()}
+            histories = None
             if out.history:
                 ns = int(b.n_steps[s]) + 1
-                hist = {"t": rec.t[:ns].copy(), "joint_deflection": rec.joint[:ns, s].copy(),
-                        "member_force": rec.member[:ns, s].copy(),
-                        "member_stress": rec.member[:ns, s] / model.stress_divisor[msel],
-                        "joint_ids": [model.joint_ids[j] for j in jsel], "member_ids": [model.member_ids[m] for m in msel],
-                        "static_s": st.s, "static_joint": st.joint[:, jsel], "static_member": st.member[:, msel]}
+                histories = (rec.t[:ns].copy(), rec.joint[:ns, s].copy(), rec.member[:ns, s].copy())
                 if rec.vehicle_history:
-                    hist["vehicle_state"] = rec.body[:ns, s].copy()
-                    hist["contact_force"] = rec.contact[:ns, s].copy()
-                    hist["vehicle_ids"] = list(case.fleet.ids)
-            results.append(CaseResult(float(b.speeds[s]), labels[i], ics[i].name, case.dt, int(b.n_steps[s]),
-                                      model.member_ids, model.member_kinds, model.member_planes, model.joint_ids,
-                                      model.joint_planes, model.stress_divisor, static, dyn, imp,
-                                      int(tensile[s].sum()), int((tensile[s] > 0).sum()), hist))
+                    histories += (rec.body[:ns, s].copy(), rec.contact[:ns, s].copy(), case.fleet.ids)
+            results.append(case_result(model, scenario, st, (msel, jsel), b.speeds[s], labels[i], ics[i].name, case.dt,
+                                       b.n_steps[s], dyn, tensile[s], histories))
     return results

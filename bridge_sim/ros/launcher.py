@@ -593,8 +593,6 @@ class _sigterm_as_interrupt:
 def case_result(run):
     """An analysis.CaseResult from the collected streams: the same quantities as the in-process run."""
     from .. import analysis
-    from ..analysis import CaseResult
-    from ..impact import impact
     from ..static import static_pass
     case, col = run.case, run.collector
     s, sc = case.setup, case.scenario
@@ -607,12 +605,7 @@ def case_result(run):
     force = np.array([col.response[n][1] for n in range(N + 1)])
     msel, jsel = analysis.selection(model, sc)
     st = static_pass(model, s.fleet, s.layout, s.travel)
-    static = {"member_max": st.member_max, "member_min": st.member_min, "joint_max": st.joint_max, "joint_min": st.joint_min}
     dyn = {"member_max": force.max(0), "member_min": force.min(0), "joint_max": defl.max(0), "joint_min": defl.min(0)}
-    imp = {}
-    for what in ("member", "joint"):
-        p, n_, g = impact(dyn[f"{what}_max"], dyn[f"{what}_min"], static[f"{what}_max"], static[f"{what}_min"])
-        imp[f"{what}_pos"], imp[f"{what}_neg"], imp[f"{what}_gov"] = p, n_, g
     V = len(case.vehicle_ids)
     body = np.zeros((N + 1, V, 3))
     contact = np.zeros((N + 1, s.layout.n_wheels))
@@ -625,18 +618,12 @@ def case_result(run):
                 break
             body[n, v, :got[0].size] = got[0]
             contact[n, case.wheels[v]] = got[1]
-    hist = {}
-    if sc.outputs.history:
-        hist = {"t": np.arange(N + 1) * s.dt, "joint_deflection": defl[:, jsel], "member_force": force[:, msel],
-                "member_stress": force[:, msel] / model.stress_divisor[msel],
-                "joint_ids": [model.joint_ids[j] for j in jsel], "member_ids": [model.member_ids[m] for m in msel],
-                "static_s": st.s, "static_joint": st.joint[:, jsel], "static_member": st.member[:, msel]}
-        if sc.outputs.vehicle_history and have_states:
-            hist.update(vehicle_state=body, contact_force=contact, vehicle_ids=list(case.vehicle_ids))
+    histories = (np.arange(N + 1) * s.dt, defl[:, jsel], force[:, msel])
+    if sc.outputs.vehicle_history and have_states:
+        histories += (body, contact, case.vehicle_ids)
     tensile = (contact[1:] < 0).sum(0) if have_states else np.zeros(s.layout.n_wheels, int)
-    return CaseResult(case.speed, case.speed_label, case.ic.name, s.dt, N, model.member_ids, model.member_kinds,
-                      model.member_planes, model.joint_ids, model.joint_planes, model.stress_divisor, static, dyn, imp,
-                      int(tensile.sum()), int((tensile > 0).sum()), hist)
+    return analysis.case_result(model, sc, st, (msel, jsel), case.speed, case.speed_label, case.ic.name, s.dt, N,
+                                dyn, tensile, histories)
 
 
 def write_results(run, fmt=None):
