@@ -83,6 +83,7 @@ class NullVehicle:
         self.contact_force = np.full((1, nw), 1.0e5)
         self.tensile_steps = np.zeros((1, nw), np.int64)
         self.tensile_total = 0
+        self.layout, self.speeds = case.setup.layout.subset([v]), case.setup.speeds
         self._body = tuple(np.zeros((1, 1, 3)) for _ in range(3))
 
     def start(self, kin):
@@ -112,44 +113,50 @@ def null_node(kind, scenario, v=None):
     rclpy.init(args=args)
     node = BridgeNode() if kind == "bridge" else VehicleNode(vehicle_index=v)
     node.component = NullBridge(node.case) if kind == "bridge" else NullVehicle(node.case, v)
-    c0 = time.process_time()
     node.run()
-    if kind == "bridge":
-        steps, secs = node.step, node.wall_times[1]
-        print(f"NULL {steps} {secs} {1e6 * (time.process_time() - c0) / steps}", flush=True)
+    if kind == "bridge":              # the lockstep loop only (start-up and discovery excluded), as the other rows
+        print(f"RESULT {node.step} {node.wall_times[1]} {node.cpu_per_step}", flush=True)
     rclpy.shutdown()
 
 
-def null_run(scenario):
+def run_processes(bridge_argv, vehicle_argvs, vehicle_cpu, vehicle_stream="stdout"):
+    """Start the vehicle processes, then run the bridge process to its end, on a leased domain.
+    The bridge prints `RESULT steps seconds cpu_us_per_step`; each vehicle prints its CPU per step,
+    matched by the regex `vehicle_cpu` on `vehicle_stream`. Returns (steps/s, bridge CPU, mean
+    vehicle CPU, all processes' CPU), CPU in µs per step."""
     from bridge_sim.ros import launcher
-    from bridge_sim.ros.bridge_node import Case
-    V = len(Case(str(scenario)).vehicle_ids)
+    out_of = 0 if vehicle_stream == "stdout" else 1
+    pipes = ({"stdout": subprocess.PIPE, "stderr": subprocess.DEVNULL} if out_of == 0 else
+             {"stdout": subprocess.DEVNULL, "stderr": subprocess.PIPE})
     with launcher.DomainLease() as lease:
         env = launcher.ros_env(lease.domain_id)
-        me = [sys.executable, __file__]
-        procs = [subprocess.Popen(me + ["null-vehicle", str(scenario), str(v)], env=env, start_new_session=True,
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True) for v in range(V)]
-        cpu_v = []
+        procs = [subprocess.Popen(a, env=env, start_new_session=True, text=True, **pipes) for a in vehicle_argvs]
         try:
-            r = subprocess.run(me + ["null-bridge", str(scenario)], env=env, capture_output=True, text=True,
-                               timeout=900, start_new_session=True)
-            out = r.stdout
-            if "NULL" not in out:
+            r = subprocess.run(bridge_argv, env=env, capture_output=True, text=True, timeout=900,
+                               start_new_session=True)
+            m = re.search(r"RESULT (\d+) ([0-9.e+-]+) ([0-9.e+-]+)", r.stdout)
+            if m is None:
                 for p in procs:
                     if p.poll() is None:
                         os.killpg(p.pid, 9)
-                errs = "\n".join(p.communicate(timeout=20)[1][-800:] for p in procs)
-                raise RuntimeError(f"the null bridge failed: {r.stderr[-800:]}\nvehicles: {errs}")
-            for p in procs:
-                m = re.search(r"cpu (\d+) us/step", p.communicate(timeout=20)[1])
-                cpu_v.append(float(m.group(1)))
+                errs = "\n".join((p.communicate(timeout=20)[out_of] or "")[-800:] for p in procs)
+                raise RuntimeError(f"the bridge process failed: {r.stderr[-800:]}\nvehicles: {errs}")
+            cpu_v = [float(re.search(vehicle_cpu, p.communicate(timeout=20)[out_of]).group(1)) for p in procs]
         finally:
             for p in procs:
                 if p.poll() is None:
                     os.killpg(p.pid, 9)
-    m = re.search(r"NULL (\d+) ([0-9.e+-]+) ([0-9.e+-]+)", out)
-    cpu_b = float(m.group(3))
-    return int(m.group(1)) / float(m.group(2)), cpu_b, float(np.mean(cpu_v)), cpu_b + sum(cpu_v)
+    steps, secs, cpu_b = int(m.group(1)), float(m.group(2)), float(m.group(3))
+    return steps / secs, cpu_b, float(np.mean(cpu_v)), cpu_b + sum(cpu_v)
+
+
+def null_run(scenario):
+    from bridge_sim.ros.bridge_node import Case
+    me = [sys.executable, __file__]
+    V = len(Case(str(scenario)).vehicle_ids)
+    return run_processes(me + ["null-bridge", str(scenario)],
+                         [me + ["null-vehicle", str(scenario), str(v)] for v in range(V)],
+                         r"cpu (\d+) us/step", vehicle_stream="stderr")
 
 
 # ---------------------------------------------------------------- the floor: a minimal wait-set loop
@@ -194,7 +201,7 @@ def minimal(role, n_vehicles, steps, index=0):
                 got += take()
             done[0] += 1
         secs = time.perf_counter() - t0
-        print(f"MINIMAL {steps} {secs} {1e6 * (time.process_time() - c0) / steps}", flush=True)
+        print(f"RESULT {steps} {secs} {1e6 * (time.process_time() - c0) / steps}", flush=True)
     else:
         while pub.get_subscription_count() < 1:    # a volatile writer reaches only readers it has matched
             time.sleep(0.05)
@@ -210,28 +217,10 @@ def minimal(role, n_vehicles, steps, index=0):
 
 
 def minimal_run(n_vehicles, steps):
-    from bridge_sim.ros import launcher
-    with launcher.DomainLease() as lease:
-        env = launcher.ros_env(lease.domain_id)
-        me = [sys.executable, __file__]
-        procs = [subprocess.Popen(me + ["minimal-vehicle", str(n_vehicles), str(steps), str(v)], env=env,
-                                  start_new_session=True, stdout=subprocess.PIPE, text=True) for v in range(n_vehicles)]
-        cpu_v = []
-        try:
-            r = subprocess.run(me + ["minimal-bridge", str(n_vehicles), str(steps)], env=env, capture_output=True,
-                               text=True, timeout=900, start_new_session=True)
-            out = r.stdout
-            if "MINIMAL" not in out:
-                raise RuntimeError(r.stderr[-500:])
-            for p in procs:
-                cpu_v.append(float(re.search(r"MINIMAL_VEHICLE ([0-9.e+-]+)", p.communicate(timeout=20)[0]).group(1)))
-        finally:
-            for p in procs:
-                if p.poll() is None:
-                    os.killpg(p.pid, 9)
-    m = re.search(r"MINIMAL (\d+) ([0-9.e+-]+) ([0-9.e+-]+)", out)
-    cpu_b = float(m.group(3))
-    return int(m.group(1)) / float(m.group(2)), cpu_b, float(np.mean(cpu_v)), cpu_b + sum(cpu_v)
+    me = [sys.executable, __file__]
+    return run_processes(me + ["minimal-bridge", str(n_vehicles), str(steps)],
+                         [me + ["minimal-vehicle", str(n_vehicles), str(steps), str(v)] for v in range(n_vehicles)],
+                         r"MINIMAL_VEHICLE ([0-9.e+-]+)")
 
 
 # ---------------------------------------------------------------- bridge_sim node system
@@ -305,7 +294,7 @@ def naive_bridge(scenario, physics=True):
     for p in pubs:           # tell the vehicles to stop
         p.publish(Float64MultiArray(data=[-1.0]))
     time.sleep(0.3)
-    print(f"NAIVE {case.n_steps} {secs} {1e6 * cpu / case.n_steps}")
+    print(f"RESULT {case.n_steps} {secs} {1e6 * cpu / case.n_steps}")
     rclpy.shutdown()
 
 
@@ -345,29 +334,13 @@ def naive_vehicle(scenario, v, physics=True):
 
 
 def naive_run(scenario, physics=True):
-    from bridge_sim.ros import launcher
     from bridge_sim.ros.bridge_node import Case
+    me = [sys.executable, __file__]
+    flag = [] if physics else ["--no-physics"]
     V = len(Case(str(scenario)).vehicle_ids)
-    with launcher.DomainLease() as lease:
-        env = launcher.ros_env(lease.domain_id)
-        me = [sys.executable, __file__]
-        flag = [] if physics else ["--no-physics"]
-        procs = [subprocess.Popen(me + ["naive-vehicle", str(scenario), str(v)] + flag, env=env, start_new_session=True,
-                                  stdout=subprocess.PIPE, text=True) for v in range(V)]
-        cpu_v = []
-        try:
-            out = subprocess.run(me + ["naive-bridge", str(scenario)] + flag, env=env, capture_output=True, text=True,
-                                 timeout=900, start_new_session=True).stdout
-            for p in procs:
-                m = re.search(r"NAIVE_VEHICLE ([0-9.e+-]+)", p.communicate(timeout=10)[0])
-                cpu_v.append(float(m.group(1)))
-        finally:
-            for p in procs:
-                if p.poll() is None:
-                    os.killpg(p.pid, 9)
-    m = re.search(r"NAIVE (\d+) ([0-9.e+-]+) ([0-9.e+-]+)", out)
-    cpu_b = float(m.group(3))
-    return int(m.group(1)) / float(m.group(2)), cpu_b, float(np.mean(cpu_v)), cpu_b + sum(cpu_v)
+    return run_processes(me + ["naive-bridge", str(scenario)] + flag,
+                         [me + ["naive-vehicle", str(scenario), str(v)] + flag for v in range(V)],
+                         r"NAIVE_VEHICLE ([0-9.e+-]+)")
 
 
 def physics_only(scenario):

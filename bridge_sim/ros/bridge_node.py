@@ -396,9 +396,9 @@ class BridgeNode(Node):
         self.begin()
         loop.spin_until(lambda: self.done, tick=self.tick)
         t2, c2 = time.monotonic(), time.process_time()
+        self.cpu_per_step = 1e6 * (c2 - c1) / max(self.step, 1)        # µs, the lockstep loop only
         self.get_logger().info(f"matched in {t1 - t0:.2f} s; {self.step} steps in {t2 - t1:.2f} s "
-                               f"({self.step / max(t2 - t1, 1e-9):.0f} steps/s, "
-                               f"cpu {1e6 * (c2 - c1) / max(self.step, 1):.0f} us/step)")
+                               f"({self.step / max(t2 - t1, 1e-9):.0f} steps/s, cpu {self.cpu_per_step:.0f} us/step)")
         self.wall_times = (t1 - t0, t2 - t1)
         if not self.context.ok():
             raise LockstepError(f"shut down at step {self.step}")
