@@ -445,11 +445,13 @@ def main(args=None):
     sys.exit(run_node(BridgeNode, "bridge_node", args))
 
 
-def _wants_help(args, doc=__doc__, exe="bridge_node"):
+def _wants_help(args, doc=__doc__, exe="bridge_node",
+                usage="-p scenario:=FILE [-p speed:='40 mph'] [-p initial_condition:=NAME]"):
+    """-h / --help before --ros-args: print the node's usage and docstring (main() then returns 0)."""
     argv = sys.argv[1:] if args is None else list(args)
     ros = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
     if any(a in ("-h", "--help") for a in argv[:ros]):
-        print(f"usage: {exe} --ros-args -p scenario:=FILE [-p speed:='40 mph'] [-p initial_condition:=NAME] "
+        print(f"usage: {exe} --ros-args {usage} "
               f"[--params-file config/ros/{exe}.yaml] [-r __ns:=/NS]\n\n{doc.strip()}\n\nParameters: see docs/ros.md.")
         return True
     return False

@@ -18,7 +18,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from ..errors import InputError
@@ -189,8 +188,8 @@ class MonitorNode(Node):
     def __init__(self, node_name="monitor", **kwargs):
         kwargs.setdefault("start_parameter_services", False)
         super().__init__(node_name, **kwargs)
-        d = lambda name, default, text, dyn=False: self.declare_parameter(  # noqa: E731
-            name, default, ParameterDescriptor(description=text, read_only=True, dynamic_typing=dyn)).value
+        from .bridge_node import declare
+        d = lambda name, default, text, dyn=False: declare(self, name, default, text, dyn)  # noqa: E731
         scenario = d("scenario", "", "Scenario YAML: the static reference and AREMA limits come from its quasi-static pass.")
         speed = d("speed", "", "Train speed ('40 mph', or a number in m/s): only selects the case's set-up; "
                   "empty: the scenario's first.", True)

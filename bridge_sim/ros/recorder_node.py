@@ -67,16 +67,12 @@ def adapt_to_offers(profiles):
     return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000, reliability=rel, durability=dur)
 
 
-def _declare(node, name, default, description):
-    from rcl_interfaces.msg import ParameterDescriptor
-    return node.declare_parameter(name, default, ParameterDescriptor(description=description, read_only=True)).value
-
-
 class RecorderNode(Node):
     def __init__(self, node_name="recorder", **kwargs):
         kwargs.setdefault("start_parameter_services", False)
         super().__init__(node_name, **kwargs)
-        d = lambda *a: _declare(self, *a)  # noqa: E731
+        from .bridge_node import declare
+        d = lambda *a: declare(self, *a)  # noqa: E731
         output = d("output", "", "Where to record: a bag directory (<dir>/<dir>_0.mcap + metadata.yaml) or a "
                    "'*.mcap' file; empty: bridge_sim_<date>-<time> in the working directory.")
         names = d("topics", Parameter.Type.STRING_ARRAY,
@@ -291,19 +287,9 @@ class RecorderNode(Node):
         return self.error
 
 
-def _wants_help(args):
-    argv = sys.argv[1:] if args is None else list(args)
-    ros = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
-    if any(a in ("-h", "--help") for a in argv[:ros]):
-        print("usage: recorder_node --ros-args [-p output:=DIR_OR_FILE.mcap] [-p topics:=\"[a, b]\"] "
-              f"[--params-file config/ros/recorder_node.yaml] [-r __ns:=/NS]\n\n{__doc__.strip()}")
-        return True
-    return False
-
-
 def main(args=None):
-    from .bridge_node import run_node
-    if _wants_help(args):
+    from .bridge_node import _wants_help, run_node
+    if _wants_help(args, __doc__, "recorder_node", '[-p output:=DIR_OR_FILE.mcap] [-p topics:="[a, b]"]'):
         return 0
     sys.exit(run_node(RecorderNode, "recorder_node", args, interrupt_code=0))
 
