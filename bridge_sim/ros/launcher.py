@@ -284,19 +284,11 @@ class RosSystem:
 
     # -- in-process side: the collector (and any test nodes) on the same domain
     def _init_local(self):
-        import rclpy
-        from rclpy.context import Context
-        from rclpy.signals import SignalHandlerOptions
-
         from . import lockstep
-        self.ctx = Context()
-        with _discovery_env():
-            rclpy.init(context=self.ctx, domain_id=self.domain_id, signal_handler_options=SignalHandlerOptions.NO)
+        self.ctx = local_context(self.domain_id)
         self.loop = lockstep.Loop(self.ctx)
-        if self.opt.collect:
-            self.collector = _collector_class()(len(self.case.vehicle_ids), context=self.ctx,
-                                                namespace=self.opt.namespace or None,
-                                                cli_args=["--ros-args", *remap_args(self.opt)])
+        self.collector = make_collector(self.case, self.ctx, self.opt)
+        if self.collector is not None:
             self.loop.add(self.collector)
 
     def add_node(self, factory):
@@ -467,12 +459,29 @@ def _load_class(path):
     return getattr(importlib.import_module(mod), cls)
 
 
+def local_context(domain_id):
+    """An rclpy context of this process on `domain_id`, localhost discovery, no signal handlers of its own."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.signals import SignalHandlerOptions
+    ctx = Context()
+    with _discovery_env():
+        rclpy.init(context=ctx, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
+    return ctx
+
+
+def make_collector(case, ctx, opt):
+    """The launcher's collector node for a system (None when opt.collect is off)."""
+    if not opt.collect:
+        return None
+    return _collector_class()(len(case.vehicle_ids), context=ctx, namespace=opt.namespace or None,
+                              cli_args=["--ros-args", *remap_args(opt)])
+
+
 def run_composed(scenario_path, speed, ic_name, out_dir, timeout=600.0, domain_id=None, **options):
     """Every node of the system in this process, on one Loop (one wait set)."""
     import rclpy
-    from rclpy.context import Context
     from rclpy.parameter import Parameter
-    from rclpy.signals import SignalHandlerOptions
 
     from . import lockstep
     from .bridge_node import Case, LockstepError
@@ -482,9 +491,7 @@ def run_composed(scenario_path, speed, ic_name, out_dir, timeout=600.0, domain_i
     case = Case(scenario_path, speed, ic_name)
     lease = DomainLease() if domain_id is None else None
     did = lease.domain_id if lease else int(domain_id)
-    ctx = Context()
-    with _discovery_env():
-        rclpy.init(context=ctx, domain_id=did, signal_handler_options=SignalHandlerOptions.NO)
+    ctx = local_context(did)
     nodes = []
     t0 = time.monotonic()
     try:
@@ -493,9 +500,8 @@ def run_composed(scenario_path, speed, ic_name, out_dir, timeout=600.0, domain_i
             cli = ["--ros-args", *remap_args(opt)]
             ns = opt.namespace or None
             loop = lockstep.Loop(ctx)
-            collector = None
-            if opt.collect:
-                collector = _collector_class()(len(case.vehicle_ids), context=ctx, namespace=ns, cli_args=cli)
+            collector = make_collector(case, ctx, opt)
+            if collector is not None:
                 nodes.append(collector)
                 loop.add(collector)
             built = {}
