@@ -1,5 +1,19 @@
 """Helpers shared by the ROS tests that feed nodes hand-built messages (test_monitor, test_replay)."""
 import numpy as np
+import pytest
+
+
+def context_fixture(domain_id):
+    """A module-scoped `ctx` fixture: an rclpy context of the test process on `domain_id`."""
+    @pytest.fixture(scope="module")
+    def ctx():
+        import rclpy
+        from rclpy.context import Context
+        c = Context()
+        rclpy.init(context=c, domain_id=domain_id)
+        yield c
+        rclpy.shutdown(context=c)
+    return ctx
 
 
 def params(**kw):

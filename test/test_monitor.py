@@ -16,7 +16,7 @@ import pytest
 
 from bridge_sim.ros.launcher import DomainLease
 from bridge_sim.ros import lockstep, mcap_io, topics
-from ros_helpers import model_msg_of, params, partitioned_dofs, response_msgs
+from ros_helpers import context_fixture, model_msg_of, params, partitioned_dofs, response_msgs
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIO = str(REPO / "config" / "scenarios" / "test_warren.yaml")
@@ -27,14 +27,7 @@ DOMAIN = LEASE.domain_id
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 
-@pytest.fixture(scope="module")
-def ctx():
-    import rclpy
-    from rclpy.context import Context
-    c = Context()
-    rclpy.init(context=c, domain_id=DOMAIN)
-    yield c
-    rclpy.shutdown(context=c)
+ctx = context_fixture(DOMAIN)
 
 
 class Listener:
@@ -68,8 +61,9 @@ class Feeder:
         assert self.resp.wait_for_all_acked(Duration(seconds=20))
 
 
-def run(ctx, monitor, listener, feed, final_step):
-    """Spin monitor + listener in a thread, run feed() here, wait for the final envelope."""
+def run(ctx, monitor, listener, feeder, feed, final_step):
+    """Spin monitor + listener in a thread, run feed() here, wait for the final envelope; the three
+    nodes are destroyed afterwards."""
     loop = lockstep.Loop(ctx, [monitor, listener.node])
     done = lambda: monitor.done and any(e.step == final_step for e in listener.envelopes)  # noqa: E731
     th = threading.Thread(target=loop.spin_until, args=(done,), kwargs={"timeout": 120}, daemon=True)
@@ -85,6 +79,8 @@ def run(ctx, monitor, listener, feed, final_step):
             loop.spin_once(0.05)
     finally:
         loop.close()
+        for n in (monitor, listener.node, feeder.node):
+            n.destroy_node()
 
 
 def engine_responses(speed=SPEED, ic=IC):
@@ -160,11 +156,7 @@ def test_monitor_matches_simulate(ctx, tmp_path):
             feeder.resp.publish(m)
         feeder.flush()
 
-    try:
-        run(ctx, mon, lis, feed, N)
-    finally:
-        for n in (mon, lis.node, feeder.node):
-            n.destroy_node()
+    run(ctx, mon, lis, feeder, feed, N)
     res = analysis.simulate(sc, speeds=[v], labels=[SPEED], ic=sc.initial_conditions[1])[0]
     assert res.n_steps == N
     steps = [e.step for e in lis.envelopes]
@@ -236,11 +228,7 @@ def test_diagnostics_on_amplified_responses(ctx, tmp_path, fmt, mode):
             feeder.resp.publish(m)
         feeder.flush()
 
-    try:
-        run(ctx, mon, lis, feed, N)
-    finally:
-        for n in (mon, lis.node, feeder.node):
-            n.destroy_node()
+    run(ctx, mon, lis, feeder, feed, N)
     assert [e.step for e in lis.envelopes] == [0, 3, 6, 7]
     e = lis.envelopes[-1]
     assert np.array_equal(e.member_dynamic_max, forces.max(0)) and np.array_equal(e.member_dynamic_min, forces.min(0))

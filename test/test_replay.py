@@ -16,11 +16,10 @@ import threading
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from bridge_sim.ros import lockstep, mcap_io, topics
 from bridge_sim.ros.launcher import DomainLease, ros_env as launcher_env
-from ros_helpers import model_msg_of, params, partitioned_dofs, response_msgs
+from ros_helpers import context_fixture, model_msg_of, params, partitioned_dofs, response_msgs
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIO = str(REPO / "config" / "scenarios" / "test_warren.yaml")
@@ -32,14 +31,7 @@ ENVELOPE_FIELDS = [f"{w}_{k}" for w in ("member", "joint") for k in
                    ("static_max", "static_min", "dynamic_max", "dynamic_min", "impact_positive", "impact_negative")]
 
 
-@pytest.fixture(scope="module")
-def ctx():
-    import rclpy
-    from rclpy.context import Context
-    c = Context()
-    rclpy.init(context=c, domain_id=DOMAIN)
-    yield c
-    rclpy.shutdown(context=c)
+ctx = context_fixture(DOMAIN)
 
 
 def ros_env():

@@ -8,12 +8,12 @@ import os
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from bridge_sim import coupling
 from bridge_sim.ros import messages
 from bridge_sim.ros.launcher import DomainLease
 from bridge_sim_msgs.msg import WheelContactForces
+from ros_helpers import context_fixture
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIO = str(REPO / "config" / "scenarios" / "test_warren.yaml")
@@ -21,14 +21,7 @@ LEASE = DomainLease()
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 
-@pytest.fixture(scope="module")
-def ctx():
-    import rclpy
-    from rclpy.context import Context
-    c = Context()
-    rclpy.init(context=c, domain_id=LEASE.domain_id)
-    yield c
-    rclpy.shutdown(context=c)
+ctx = context_fixture(LEASE.domain_id)
 
 
 def drive(ctx, name, listening, steps=40):
