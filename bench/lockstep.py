@@ -109,7 +109,7 @@ def null_node(kind, scenario, v=None):
     if kind == "bridge":
         args += ["-p", "wait_for_monitor:=false", "-p", "wait_for_recorder:=false"]
     else:
-        args += ["-p", f"vehicle_index:={v}", "-p", "state_subscribers:=0"]
+        args += ["-p", f"vehicle_index:={v}", "-p", "state_subscribers:=0", "-p", "wait_for_recorder:=false"]
     rclpy.init(args=args)
     node = BridgeNode() if kind == "bridge" else VehicleNode(vehicle_index=v)
     node.component = NullBridge(node.case) if kind == "bridge" else NullVehicle(node.case, v)

@@ -220,9 +220,14 @@ class BridgeNode(Node):
         for extra in p["wait_for_nodes"] or []:
             if extra.strip():
                 listeners[lockstep.fq_name(ns, extra.strip())] = f"node {extra.strip()}"
-        needs = [lockstep.Need(self, self.pub_kin, "subscribers", vehicles, what="vehicle subscriptions"),
+        # The recorder takes every topic: each of this node's lockstep writers must have matched it
+        # before step 0, or its first messages go to nobody (matching is per writer and reader).
+        recorder = ({lockstep.fq_name(ns, p["recorder_node"]): "the recorder"} if p["wait_for_recorder"] else {})
+        needs = [lockstep.Need(self, self.pub_kin, "subscribers", {**vehicles, **recorder}, what="kinematics subscriptions"),
                  lockstep.Need(self, self.sub_forces, "publishers", vehicles, what="vehicle publishers"),
                  lockstep.Need(self, self.pub_resp, "subscribers", listeners, what="response subscriptions")]
+        if self.pub_clock is not None and recorder:
+            needs.append(lockstep.Need(self, self.pub_clock, "subscribers", recorder, what="clock subscriptions"))
         if self.local:
             needs.append(lockstep.Need(self, self.pub_state, "subscribers", count=p["state_subscribers"],
                                        what="vehicle_state subscribers"))

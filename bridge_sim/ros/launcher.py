@@ -149,6 +149,7 @@ def node_specs(case, scenario_path, speed, ic_name, out_dir, opt):
     for v in remote:
         specs.append(NodeSpec(f"vehicle_{v}", "vehicle_node", "bridge_sim.ros.vehicle_node:VehicleNode",
                               {**common, "vehicle_index": v, "state_subscribers": state_subs,
+                               "wait_for_recorder": recorder,
                                # longer than the bridge's, so that the bridge names a silent vehicle first
                                "match_timeout": float(opt.match_timeout), "step_timeout": float(opt.step_timeout) + 5.0,
                                **opt.vehicle_params},

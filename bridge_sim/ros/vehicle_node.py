@@ -30,6 +30,8 @@ PARAMS = {
     "step_timeout": (5.0, "Seconds (wall clock) without kinematics from the bridge before giving up."),
     "match_timeout": (30.0, "Seconds (wall clock) to wait for the bridge's first kinematics and for the state listeners."),
     "state_subscribers": (1, "Subscribers of vehicle_state (e.g. the recorder) to wait for before step 0."),
+    "wait_for_recorder": (True, "Before step 0, wait until the recorder (and the bridge) subscribe to contact_forces."),
+    "recorder_node": ("recorder", "Name of the recorder node (in this namespace)."),
 }
 
 
@@ -122,8 +124,12 @@ class VehicleNode(Node):
             cf = comp.contact_force[0]
             # Nothing may be lost: a volatile writer only delivers to readers it has matched when it
             # writes, so wait until this node's writers see the bridge and the state listeners.
+            p = self.params
+            recorder = ({lockstep.fq_name(self.get_namespace(), p["recorder_node"]): "the recorder"}
+                        if p["wait_for_recorder"] else {})
             lockstep.wait_for_graph(self.context, [
-                lockstep.Need(self, self.pub_forces, "subscribers", count=1, what="contact_forces subscriber (the bridge)"),
+                lockstep.Need(self, self.pub_forces, "subscribers", recorder, count=1 + len(recorder),
+                              what="contact_forces subscribers (the bridge and the recorder)"),
                 lockstep.Need(self, self.pub_state, "subscribers", count=self.params["state_subscribers"],
                               what="vehicle_state subscribers")], self.params["match_timeout"])
         else:

@@ -7,3 +7,5 @@
     step_timeout: 5.0            # s without kinematics before giving up (the bridge died or hangs)
     match_timeout: 30.0          # s to wait for the first kinematics and for the state listeners
     state_subscribers: 1         # vehicle_state listeners to wait for before step 0 (the recorder)
+    wait_for_recorder: true      # and the recorder's contact_forces subscription (with the bridge's)
+    recorder_node: recorder
