@@ -507,12 +507,36 @@ def test_recorder_signal_leaves_finished_mcap(tmp_path, sig):
         same(msg, got_msg, topic)
 
 
+def test_recorder_waits_for_the_runs_writers_to_leave(tmp_path):
+    """After the final step the recorder stays while a writer of its topics is still there (DDS may
+    be repairing a lost sample, which holds back everything after it) and closes once they leave."""
+    out = tmp_path / "run.mcap"
+    proc = _recorder(tmp_path, out, ["-p", "end_linger:=0.2", "-p", "end_timeout:=60.0"])
+    feeder = Feeder()
+    try:
+        feeder.wait_matched()
+        feeder.publish()
+        time.sleep(1.5)
+        assert proc.poll() is None, (tmp_path / "recorder.log").read_text()     # the feeder is still there
+        feeder.close()
+        feeder = None
+        assert proc.wait(30) == 0, (tmp_path / "recorder.log").read_text()
+    finally:
+        if feeder is not None:
+            feeder.close()
+        _stop(proc, signal.SIGKILL, 5)
+    assert mcap_io.is_finished(out)
+    recs = mcap_io.read_messages(out)
+    assert len(recs) == len(sample_messages())
+
+
 def test_recorder_ends_with_the_run_and_survives_sigkill(tmp_path):
     """It closes by itself after BridgeResponse step == BridgeModel.n_steps; a second recorder killed
     with SIGKILL mid-run leaves every step it had taken readable (and recoverable)."""
     from rosbags.highlevel import AnyReader
     out = tmp_path / "run.mcap"
-    proc = _recorder(tmp_path, out, ["-p", "end_linger:=0.3"])
+    # the feeder stays matched to the end, so the recorder closes on end_timeout
+    proc = _recorder(tmp_path, out, ["-p", "end_linger:=0.3", "-p", "end_timeout:=1.0"])
     out2 = tmp_path / "killed"
     proc2 = _recorder(tmp_path, out2, ["-r", "__node:=recorder2", "-p", "n_steps:=-1"])
     feeder = Feeder()

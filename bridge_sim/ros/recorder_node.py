@@ -11,8 +11,10 @@ simulated time seen.
 Each BridgeResponse ends a step: every ``flush_every`` steps the chunk is written to the file, so
 a killed recorder leaves all steps but the one in progress readable (mcap_io.recover finishes such
 a file). The run ends at BridgeResponse step == BridgeModel.n_steps (or the parameter n_steps);
-the node then keeps recording until ``end_linger`` s pass without a message (the last vehicle
-states, envelope and diagnostics), closes the file (summary, footer, metadata.yaml) and exits.
+the node then keeps recording until ``end_linger`` s pass without a message and no peer is left
+publishing on its topics (the bridge and the vehicles exit only once the recorder has acknowledged
+all they sent, so a message DDS is still repairing is not lost), or at most ``end_timeout`` s
+without a message; then it closes the file (summary, footer, metadata.yaml) and exits.
 SIGINT/SIGTERM close the file the same way.
 """
 import signal
@@ -83,7 +85,9 @@ class RecorderNode(Node):
         self.n_steps = d("n_steps", 0, "Step that ends the run (BridgeResponse.step); 0: BridgeModel.n_steps; "
                          "-1: record until SIGINT/SIGTERM.")
         self.end_linger = d("end_linger", 0.5, "After the final step, stop once this many wall-clock seconds "
-                            "pass without a message.")
+                            "pass without a message and no peer still publishes on the recorded topics.")
+        self.end_timeout = d("end_timeout", 10.0, "After the final step, stop after this many wall-clock seconds "
+                             "without a message even if peers still publish (e.g. a replay left running).")
         self.flush_every = d("flush_every", 1, "Steps (BridgeResponse messages) per MCAP chunk: each finished "
                              "chunk is on disk, so a crash loses at most this many steps.")
         self.flush_period = d("flush_period", 0.5, "Also write pending messages at least this often (wall "
@@ -228,7 +232,8 @@ class RecorderNode(Node):
         if (not self.ended and self.final_step is not None and self.last_step is not None
                 and self.last_step >= self.final_step):
             self.ended = True
-            self.get_logger().info(f"final step {self.last_step} recorded; closing after {self.end_linger:g} s of quiet")
+            self.get_logger().info(f"final step {self.last_step} recorded; closing after {self.end_linger:g} s of quiet "
+                                   f"once the run's nodes are gone (at most {self.end_timeout:g} s of quiet)")
 
     def _now_ns(self):
         if self.get_parameter("use_sim_time").value:
@@ -244,8 +249,16 @@ class RecorderNode(Node):
         if self.writer.pending and now - self._last_flush >= self.flush_period:
             self.writer.flush()
             self._last_flush = now
-        if self.ended and now - self._last_msg >= self.end_linger:
-            self.close()
+        if self.ended:
+            quiet = now - self._last_msg
+            if (quiet >= self.end_linger and not self._peers_publishing()) or quiet >= self.end_timeout:
+                self.close()
+
+    def _peers_publishing(self):
+        """Whether any writer is still matched on a recorded topic. Reliable writers that are still
+        repairing a lost sample hold back everything after it; the run's nodes leave only once all
+        they sent is acknowledged, so their leaving means nothing more is on its way."""
+        return any(sub.get_publisher_count() > 0 for sub, _, _ in self._subs.values())
 
     # ------------------------------------------------------------ end
     def fail(self, text):
