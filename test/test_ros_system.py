@@ -188,6 +188,11 @@ def test_two_namespaced_systems_in_one_domain(scenario, tmp_path):
             return node
         a.add_node(probe)
         ra, rb = run_together([a, b])
+        # The probe's last ticks may still be queued in this process: serve it until they are taken.
+        final = round(455 * 0.005 * 1e9)
+        ns_topics = ("/line_4/bridge_17/clock", "/line_4/bridge_18/clock")
+        a.loop.spin_until(lambda: all(clocks[t] and clocks[t][-1].sec * 10**9 + clocks[t][-1].nanosec == final
+                                      for t in ns_topics), timeout=30)
     finally:
         a.close()
         b.close()
@@ -198,9 +203,9 @@ def test_two_namespaced_systems_in_one_domain(scenario, tmp_path):
         no_rejections(run)
     # Each system's clock stays in its namespace; nothing on the global /clock.
     assert clocks["/clock"] == []
-    for topic in ("/line_4/bridge_17/clock", "/line_4/bridge_18/clock"):
+    for topic in ns_topics:
         last = clocks[topic][-1]
-        assert last.sec * 10**9 + last.nanosec == round(455 * 0.005 * 1e9), topic
+        assert last.sec * 10**9 + last.nanosec == final, topic
 
 
 # ---------------------------------------------------------------- (c) two domains

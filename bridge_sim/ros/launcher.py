@@ -411,9 +411,13 @@ class RosSystem:
                 self.stop()
                 raise RosRunError(f"the node system did not finish within {timeout:g} s "
                                   f"(still running: {', '.join(n for n, c in codes.items() if c is None)})")
-        # Drain what the collector still has queued.
-        for _ in range(5):
-            self.loop.spin_once(0.02)
+        # Drain what the collector still has queued: after a good run, until it has the last step
+        # of every stream (bounded; the nodes exit only once their messages are acknowledged).
+        if self.procs.get("bridge") is not None and self.procs["bridge"].poll() == 0 and self.collector is not None:
+            self.loop.spin_until(self.collector.complete, timeout=10.0)
+        else:
+            for _ in range(5):
+                self.loop.spin_once(0.02)
         self.stop()
         codes = {n: p.poll() for n, p in self.procs.items()}
         if codes.get("bridge") != 0:
