@@ -365,18 +365,20 @@ class BridgeNode(Node):
         self.get_logger().error(text)
         self._diagnostics(DiagnosticStatus.ERROR, text)
 
-    def finish(self, timeout=5.0):
-        """Flush the reliable publishers (so the last messages reach everyone) and report. After a
+    def finish(self, timeout=15.0):
+        """Flush every reliable publisher (so the last messages reach everyone, a lost sample's
+        repair included: Fast DDS repairs at its next heartbeat, up to 3 s) and report. After a
         failure only the diagnostics are flushed, briefly: a dead peer never acknowledges."""
         from rclpy.duration import Duration
-        pubs = (self.pub_resp, self.pub_kin, self.pub_diag, self.pub_state)
+        pubs = (self.pub_resp, self.pub_kin, self.pub_clock, self.pub_diag, self.pub_state)
         if self.error is None:
             self._diagnostics(DiagnosticStatus.OK, f"finished at step {self.step}")
         else:
             pubs, timeout = (self.pub_diag, self.pub_resp), min(timeout, 1.0)
         for pub in pubs:
-            if pub is not None:
-                pub.wait_for_all_acked(Duration(seconds=timeout))
+            if pub is not None and not pub.wait_for_all_acked(Duration(seconds=timeout)):
+                self.get_logger().warn(f"{pub.topic_name}: not every subscriber acknowledged the last messages "
+                                       f"within {timeout:g} s")
 
     def _diagnostics(self, level, message):
         st = DiagnosticStatus(level=level, name=DIAG_NAME, message=message,

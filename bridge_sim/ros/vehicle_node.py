@@ -169,10 +169,13 @@ class VehicleNode(Node):
         self.done = True
         self.get_logger().error(text)
 
-    def finish(self, timeout=5.0):
+    def finish(self, timeout=15.0):
+        """Flush both publishers (see BridgeNode.finish)."""
         from rclpy.duration import Duration
         for pub in (self.pub_forces, self.pub_state):
-            pub.wait_for_all_acked(Duration(seconds=timeout))
+            if not pub.wait_for_all_acked(Duration(seconds=timeout)):
+                self.get_logger().warn(f"{pub.topic_name}: not every subscriber acknowledged the last messages "
+                                       f"within {timeout:g} s")
 
     def run(self, loop=None):
         loop = loop or lockstep.Loop(self.context, [self])
