@@ -296,8 +296,24 @@ class RecorderNode(Node):
         try:
             loop.spin_until(lambda: self.done)
         finally:
-            self.close()
+            self.finish()
         return self.error
+
+    def finish(self):
+        """Write what the subscriptions already hold, then close. After SIGINT the context is down,
+        but messages DDS has delivered (and acknowledged to their writers) can still be taken:
+        they belong in the file."""
+        for full, (sub, _, _) in list(self._subs.items()):
+            take = sub.handle.take_message
+            while not self.done:
+                try:
+                    got = take(sub.msg_type, True)
+                except Exception:                 # the subscription is gone: nothing more to take
+                    break
+                if got is None:
+                    break
+                self._on_message(full, got[0])
+        self.close()
 
 
 def main(args=None):
