@@ -78,17 +78,20 @@ class Case:
                          f"no vehicle {ref!r} in this scenario (vehicles: {', '.join(self.vehicle_ids)})")
 
     def vehicle_component(self, indices):
-        """The vehicles `indices` as one component (a vehicle node's one, or the bridge node's local ones)."""
+        """The vehicles `indices` as one component (a vehicle node's one, or the bridge node's local
+        ones). Of a coupled train it takes the whole fleet's couplers (``VehicleComponent(whole=)``):
+        its ``exchange.VehicleEnd`` then exchanges coupler points with the other vehicles' ends."""
         s = self.setup
-        try:
-            fleet = s.fleet.subset(indices)
-        except ValueError:
-            raise InputError(self.scenario.file, "trains",
-                             "the train has couplers (couplers: universal_joint) and vehicle nodes do not exchange "
-                             "coupler forces: run it in process, or with every vehicle inside the bridge node "
-                             "(expected_vehicles: none)") from None
-        return VehicleComponent(fleet, s.layout.subset(indices), self.scenario.solver.integrator,
-                                s.dt, s.speeds, self.ic, s.entry_x)
+        indices = np.atleast_1d(np.asarray(indices, np.int64))
+        return VehicleComponent(s.fleet.subset(indices, couplers=False), s.layout.subset(indices),
+                                self.scenario.solver.integrator, s.dt, s.speeds, self.ic, s.entry_x,
+                                whole=(s.fleet, s.layout, indices))
+
+    def vehicle_end(self, indices):
+        """The exchange's vehicle end of the vehicles `indices` (refusals name vehicles by id)."""
+        from .exchange import VehicleEnd
+        return VehicleEnd(self.vehicle_component(indices), self.n_steps,
+                          names=[f"vehicle {v}" for v in self.vehicle_ids])
 
     def exchange(self):
         """The step exchange of this case's bridge with its vehicles, one sender per vehicle (by index)."""

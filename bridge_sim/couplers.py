@@ -17,6 +17,16 @@ d_{n+1} = d_free − βdt²A⁻¹Cᵀλ, so λ = k_c C d_{n+1} gives (I/k_c + β
 a tridiagonal system per train (A = M + γdtC + βdt²K of the bodies). That is the implicit coupled
 step, not a lagged exchange, so it has no stability limit of its own.
 Monolithic (eq. 6): k_c Cᵀ C is added to the vehicle block of [K]_R.
+
+The step split, for vehicles integrated in different components (ROS vehicle nodes) and in one:
+(a) each component takes its free step and gives the free displacements at n+1 of its coupler
+    points, z = y_b + l·φ_b (:meth:`CouplerPart.points`; A and so S are constant: every process
+    builds the same S⁻¹ from the same case, no compliance needs to travel);
+(b) with every coupled vehicle's points in, each component solves the same system for the whole
+    fleet (:meth:`CouplerSolve.forces`: δ = z_lead − z_trail, λ = S⁻¹δ, the same operations in
+    the same order everywhere, so every node and the in-process run get the same λ);
+(c) each component applies λ to its own bodies (:meth:`CouplerPart.correct`).
+The in-process run goes through the same three calls, so it equals the node system.
 """
 from dataclasses import dataclass
 
@@ -73,7 +83,7 @@ def train_couplers(lead, trail, lever_lead, lever_trail, stiffness):
 
 
 class CouplerSolve:
-    """The exact coupler forces of a Newmark step of the bodies (module docstring).
+    """The exact coupler forces of a Newmark step of the bodies (module docstring), for the whole fleet.
 
     Ainv: (3V, 3V) = (M + γdtC + βdt²K)⁻¹ of the bodies (block diagonal)."""
 
@@ -85,23 +95,89 @@ class CouplerSolve:
         S = np.diag(1.0 / couplers.stiffness) + beta * dt * dt * (C @ AinvCT)
         # products row by row (integrators.rowdot): a case gets the same bits alone and in any batch
         self._SinvT = np.ascontiguousarray(np.linalg.inv(S).T)        # n_c is small (one per joint)
-        self._CT = np.ascontiguousarray(C.T)
         self._P = np.ascontiguousarray(AinvCT.T)                      # (n_c, 3V): Δa = −λ P
+        self._CT = np.ascontiguousarray(C.T)
+        # each coupler's two points: vehicle, and the coefficients of its (y_b, φ_b) in z = C_point q
+        a = np.asarray(active, float)
+        self.point_vehicle = np.stack([couplers.lead, couplers.trail], axis=1)            # (n_c, 2)
+        lever = np.stack([couplers.lever_lead, couplers.lever_trail], axis=1)
+        self.point_coef = np.stack([a[self.point_vehicle, 0], lever * a[self.point_vehicle, 1]], axis=-1)  # (n_c, 2, 2)
+        self.coupled = sorted(set(self.point_vehicle.ravel().tolist()))   # the vehicles some coupler joins
 
-    def forces(self, d_free):
-        """λ (S, n_c), N (tension of the spring positive), from the free displacements at n+1 (S, 3V)."""
-        return rowdot(rowdot(d_free, self._CT), self._SinvT)
+    @property
+    def count(self):
+        return self.couplers.count
+
+    def forces(self, points):
+        """λ (S, n_c), N (tension of the spring positive), from every coupler point's free
+        displacement at n+1, points (S, n_c, 2): [..., 0] on the leading body, [..., 1] on the trailing."""
+        return rowdot(np.ascontiguousarray(points[..., 0] - points[..., 1]), self._SinvT)
+
+    def entry_jump(self, entering, ic):
+        """The change of λ when the initial condition ic (S, 3) is imposed on the vehicles `entering`
+        (S, V) (vehicles.initial_condition_steps): k_c times the jump of δ, (S, n_c)."""
+        c = self.point_coef
+        jump = ic[:, None, None, 0] * c[None, :, :, 0] + ic[:, None, None, 1] * c[None, :, :, 1]    # (S, n_c, 2)
+        jump = np.where(entering[:, self.point_vehicle], jump, 0.0)
+        return (jump[..., 0] - jump[..., 1]) * self.couplers.stiffness
+
+    def part(self, vehicles):
+        """This solve's side of a component holding the fleet's vehicles `vehicles` (in its order)."""
+        return CouplerPart(self, vehicles)
+
+    def body_force(self, d):
+        """Generalized coupler force on the bodies at displacements d (S, 3V): −Cᵀ k_c C d."""
+        return -rowdot(rowdot(d, self._CT) * self.couplers.stiffness, self.C)
+
+
+class CouplerPart:
+    """What one vehicle component (some vehicles of the fleet, in its own DOF order) gives to and
+    takes from the fleet's coupler solve: its coupler points' displacements, and λ applied to its bodies.
+
+    Its points ("slots") are ordered by vehicle (component order), then coupler: a vehicle's slots
+    are contiguous, :attr:`slots_of`, front joint before rear joint."""
+
+    def __init__(self, solve, vehicles):
+        self.solve = solve
+        self.vehicles = [int(v) for v in np.atleast_1d(vehicles)]
+        slots = [(loc, c, side) for loc, v in enumerate(self.vehicles)
+                 for c, side in zip(*np.nonzero(solve.point_vehicle == v))]
+        loc, c, side = (np.array(x, np.int64).reshape(-1) for x in zip(*slots)) if slots else (np.zeros(0, np.int64),) * 3
+        self.slot_coupler, self.slot_side = c, side
+        self._y, self._phi = 3 * loc, 3 * loc + 1
+        self._coef = solve.point_coef[c, side]                         # (k, 2)
+        self.slots_of = {}                                             # fleet vehicle -> slice of its slots
+        for j, v in enumerate(self.vehicles):
+            at = np.flatnonzero(loc == j)
+            if at.size:
+                self.slots_of[v] = slice(int(at[0]), int(at[-1]) + 1)
+        cols = (3 * np.asarray(self.vehicles)[:, None] + np.arange(3)).ravel()
+        self._P = np.ascontiguousarray(solve._P[:, cols])              # (n_c, 3V_part)
+        self._C = np.ascontiguousarray(solve.C[:, cols])
+
+    @property
+    def count(self):
+        """How many coupler points this component has (0: none of its vehicles is coupled)."""
+        return int(self.slot_coupler.size)
+
+    def points(self, d):
+        """(S, k) displacement of this component's coupler points at its body displacements d (S, 3V_part)."""
+        return d[:, self._y] * self._coef[:, 0] + d[:, self._phi] * self._coef[:, 1]
+
+    def scatter(self, values, into):
+        """Put points (S, k) of this component (or of one of its vehicles' slots) into the fleet's (S, n_c, 2)."""
+        into[:, self.slot_coupler, self.slot_side] = values
 
     def correct(self, state, lam):
         """Add the couplers' action to the free Newmark state (d, v, a) at n+1, in place; returns Δd, Δv."""
         da = -rowdot(lam, self._P)
         d, v, a = state
-        dd, dv = self.beta * self.dt * self.dt * da, self.gamma * self.dt * da
+        dd, dv = self.solve.beta * self.solve.dt * self.solve.dt * da, self.solve.gamma * self.solve.dt * da
         a += da
         d += dd
         v += dv
         return dd, dv
 
-    def body_force(self, d):
-        """Generalized coupler force on the bodies at displacements d (S, 3V): −Cᵀ k_c C d."""
-        return -rowdot(rowdot(d, self._CT) * self.couplers.stiffness, self.C)
+    def body_force(self, lam):
+        """Generalized force on this component's bodies of the coupler forces λ (S, n_c): −Cᵀλ."""
+        return -rowdot(lam, self._C)

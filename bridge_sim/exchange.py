@@ -19,8 +19,12 @@ Effects that change what is exchanged enter here, each in one place:
   wheel), is added to the kinematics in :meth:`Exchange.wheel_motion` (the wheels ride v_b + r,
   eqs. 2–5), and the known inertia force of the unsprung masses on it, M_u r̈, to the forces the
   bridge applies in :meth:`Exchange.advance` (M_u v̈_b the bridge carries implicitly, eq. 8);
-* forces between neighbouring vehicle components (couplers) are given by :meth:`VehicleEnd.give`
-  and are then due at the exchange like the contact forces, one more item of :attr:`Exchange.due`.
+* forces between vehicle components (couplers, couplers.py) are settled among the vehicle ends
+  before they give their contact forces: :meth:`VehicleEnd.free` takes the free step and gives
+  the component's coupler points, :meth:`VehicleEnd.put_points` takes every other coupled
+  vehicle's, and :meth:`VehicleEnd.give` solves λ (the same system in every end) and finishes the
+  step. One more message round per step between the vehicle nodes; in process one end holds
+  every vehicle and the round is its own points.
 """
 import numpy as np
 from numba import njit
@@ -214,12 +218,33 @@ class Exchange:
 class VehicleEnd:
     """The vehicles' side of the step for one ``vehicles.VehicleComponent`` (one vehicle, some, or
     all of them): it takes the kinematics of step n and gives the forces for n -> n+1, in that order,
-    once per step, and gives nothing after the last step."""
+    once per step, and gives nothing after the last step.
 
-    def __init__(self, component, last):
+    With couplers (couplers.py) the forces of step n also need the coupler points of every coupled
+    vehicle (:attr:`coupled`): this end's own come from :meth:`free`, the others' through
+    :meth:`put_points` (they may come before this end's kinematics of step n); :attr:`points_due`
+    lists the vehicles still due. names: what refusals call each vehicle of the fleet (by index)."""
+
+    def __init__(self, component, last, names=None):
         self.component, self.last = component, int(last)
         self.step = 0
         self._kin = None
+        solve, part = getattr(component, "couplers", None), getattr(component, "part", None)
+        self.coupled = [] if part is None else list(solve.coupled)     # fleet indices
+        self.own = [] if part is None else [v for v in part.vehicles if v in part.slots_of]
+        self.names = names
+        if part is not None:
+            self._slots = {v: (solve.point_vehicle == v).nonzero() for v in self.coupled}   # its (couplers, sides)
+            self._points = np.zeros((component.S, solve.count, 2))
+            self._reset_points()
+
+    def _reset_points(self):
+        self._got = dict.fromkeys(self.coupled, False)
+        self._waiting = len(self.coupled)
+        self._freed = False
+
+    def _name(self, v):
+        return self.names[v] if self.names is not None else f"vehicle {v}"
 
     def take(self, n, kinematics):
         """Kinematics (w, ẇ, ẅ) of this component's wheels at step n in; returns its contact force
@@ -239,13 +264,77 @@ class VehicleEnd:
         """The kinematics of the last step are in: nothing more to give."""
         return self._kin is not None and self.step >= self.last
 
-    def give(self):
-        """The contact forces (S, k) for the bridge's step n -> n+1; the vehicles advance to n+1."""
+    def _check_due(self, what):
         if self._kin is None:
-            raise Refused(WRONG_STEP, f"forces for step {self.step} asked before its kinematics")
+            raise Refused(WRONG_STEP, f"{what} for step {self.step} asked before its kinematics")
         if self.step >= self.last:
             raise Refused(WRONG_STEP, f"step {self.step} is the last: no forces are due")
-        forces = self.component.step(self._kin)
+
+    # ------------------------------------------------------------ couplers (couplers.py)
+    def free(self):
+        """Step (a) with couplers: the free step n -> n+1 of this end's vehicles; returns their
+        coupler points, {fleet vehicle index: (S, k_v) free displacements at n+1}, to send to the others."""
+        self._check_due("coupler points")
+        if self._freed:
+            raise Refused(DUPLICATE, f"second free step {self.step}")
+        c = self.component
+        c.free_step(self._kin)
+        z = c.coupler_points()
+        c.part.scatter(z, self._points)
+        for v in self.own:
+            self._got[v] = True
+        self._waiting -= len(self.own)
+        self._freed = True
+        return {v: z[:, c.part.slots_of[v]] for v in self.own}
+
+    def slots(self, vehicle):
+        """How many coupler points vehicle `vehicle` (fleet index) sends; its couplers (indices)."""
+        c, _ = self._slots[vehicle]
+        return c.size, c
+
+    @property
+    def points_due(self):
+        """The coupled vehicles whose coupler points of step n are still due."""
+        return [] if not self.coupled or self.step >= self.last else [v for v in self.coupled if not self._got[v]]
+
+    def put_points(self, vehicle, step, values):
+        """Another vehicle's coupler points (S, k_v) of step `step` (its free displacements at n+1).
+        Refused unless step == n < last, the vehicle is coupled, not this end's and not in yet.
+        Returns how many vehicles are still due."""
+        if vehicle not in self._got or vehicle in self.own:
+            raise Refused("unknown_vehicle", f"coupler points from {self._name(vehicle)}, which is "
+                          + ("this component's own" if vehicle in self.own else "not coupled to this train"))
+        if step != self.step or step >= self.last:
+            raise Refused(WRONG_STEP, f"coupler points of {self._name(vehicle)} for step {step} while this "
+                          f"vehicle is at step {self.step}" + (" (the last)" if self.step >= self.last else ""))
+        if self._got[vehicle]:
+            raise Refused(DUPLICATE, f"second coupler points of {self._name(vehicle)} for step {step}")
+        c, side = self._slots[vehicle]
+        values = np.asarray(values, float)
+        if values.shape != (self._points.shape[0], c.size):
+            raise Refused("wrong_size", f"{self._name(vehicle)} sent {values.shape[-1]} coupler points, "
+                          f"it has {c.size}")
+        self._points[:, c, side] = values
+        self._got[vehicle] = True
+        self._waiting -= 1
+        return self._waiting
+
+    # ------------------------------------------------------------ forces
+    def give(self):
+        """The contact forces (S, k) for the bridge's step n -> n+1; the vehicles advance to n+1.
+        With couplers: after every coupled vehicle's points are in (Refused ``incomplete`` before)."""
+        self._check_due("forces")
+        c = self.component
+        if not self.coupled:
+            forces = c.step(self._kin)
+        else:
+            if not self._freed:
+                self.free()
+            if self._waiting:
+                raise Refused(INCOMPLETE, f"step {self.step}: coupler points still due from "
+                              + ", ".join(self._name(v) for v in self.points_due))
+            forces = c.finish_step(c.couplers.forces(self._points))        # steps (b) and (c)
+            self._reset_points()
         self._kin = None
         self.step += 1
         return forces
@@ -255,3 +344,5 @@ class VehicleEnd:
         self.component.keep(mask)
         if self._kin is not None:
             self._kin = tuple(k[mask] for k in self._kin)
+        if self.coupled:
+            self._points = np.ascontiguousarray(self._points[mask])

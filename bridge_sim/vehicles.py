@@ -53,12 +53,14 @@ class Fleet:
         """Static contact force of each wheel on rigid ground, N."""
         return self.P0 + self.Mu * G_ACC
 
-    def subset(self, vehicles):
+    def subset(self, vehicles, couplers=True):
+        """The vehicles `vehicles`; ``couplers=False``: without couplers (a component that takes part
+        in the whole fleet's couplers through ``VehicleComponent(..., whole=...)``)."""
         vehicles = np.atleast_1d(vehicles)
         keep = np.isin(self.vehicle, vehicles)
         remap = -np.ones(len(self.ids), int)
         remap[vehicles] = np.arange(vehicles.size)
-        couplers = None if self.couplers is None else self.couplers.subset(vehicles)
+        couplers = None if self.couplers is None or not couplers else self.couplers.subset(vehicles)
         return Fleet([self.ids[v] for v in vehicles], [self.models[v] for v in vehicles], self.M[vehicles],
                      self.K[vehicles], self.C[vehicles], self.active[vehicles], self.G[keep], self.k[keep],
                      self.c[keep], self.Mu[keep], self.P0[keep], remap[self.vehicle[keep]], couplers)
@@ -155,6 +157,11 @@ def _train_joints(train, first):
             k_c = STIFF_FACTOR * max(lead.stiffness * 2 * len(lead.axles), trail.stiffness * 2 * len(trail.axles))
         out.append((first + j, first + j + 1, l_lead, l_trail, k_c))
     return out
+
+
+def _bodies_integrator(fleet, scheme, dt):
+    """The integrator of the bodies of `fleet`, block-diagonal (3V × 3V)."""
+    return integrators.make(scheme, block_diag(*fleet.M), block_diag(*fleet.C), block_diag(*fleet.K), dt)
 
 
 def _centroid(spec):
@@ -256,13 +263,18 @@ class VehicleComponent:
     Gives out: contact forces (S, n_w) for the bridge's step n -> n+1 (eq. 5), and its state.
     """
 
-    def __init__(self, fleet, layout, scheme, dt, speeds, initial_condition, entry_x):
+    def __init__(self, fleet, layout, scheme, dt, speeds, initial_condition, entry_x, whole=None):
+        """whole: (fleet, layout, indices) of the whole fleet when `fleet` holds only its vehicles
+        `indices` (a vehicle node's car, ``Fleet.subset(..., couplers=False)``): the initial-condition
+        steps and the couplers (couplers.py) are then the whole fleet's, of which this component
+        gives its coupler points and takes λ (``exchange.VehicleEnd``)."""
         self.fleet, self.layout, self.dt = fleet, layout, dt
         self.speeds = np.asarray(speeds, float)
         S, V = self.speeds.size, len(fleet.ids)
         self.S, self.V = S, V
         # Block-diagonal (3V × 3V) matrices, states (S, 3V): plain 2-D algebra on the hot path.
-        self.integ = integrators.make(scheme, block_diag(*fleet.M), block_diag(*fleet.C), block_diag(*fleet.K), dt)
+        self.integ = _bodies_integrator(fleet, scheme, dt)
+        whole_fleet, whole_layout, indices = whole if whole is not None else (fleet, layout, np.arange(V))
         nw = fleet.vehicle.size
         E = np.zeros((V, nw))
         E[fleet.vehicle, np.arange(nw)] = 1.0
@@ -275,7 +287,8 @@ class VehicleComponent:
         ics = initial_condition if isinstance(initial_condition, (list, tuple)) else [initial_condition] * S
         self.ic = np.array([[0.0, 0.0, 0.0] if c is None else [c.bounce, c.pitch, c.roll] for c in ics])   # (S, 3)
         self.entry_x = entry_x             # (x at span start for forward, x at span end for reverse)
-        self.entry_step = initial_condition_steps(fleet, layout, self.speeds, dt, entry_x)
+        self.fleet_entry = initial_condition_steps(whole_fleet, whole_layout, self.speeds, dt, entry_x)   # (S, V whole)
+        self.entry_step = self.fleet_entry[:, indices]
         self._entry_steps = set(np.unique(self.entry_step).tolist())    # steps at which some vehicle enters
         if not self.integ.explicit:
             # Newmark, compiled: each vehicle its own 3×3 system (the blocks of the block-diagonal one)
@@ -286,19 +299,24 @@ class VehicleComponent:
             self._static = np.ascontiguousarray(fleet.static_force, float)
             self._vehicle = np.ascontiguousarray(fleet.vehicle, np.int64)
             self._warm_up()
-        self.couplers = None
-        if fleet.couplers is not None and fleet.couplers.count:
+        self.couplers = self.part = None       # the whole fleet's coupler solve, and this component's side of it
+        wc = whole_fleet.couplers
+        if wc is not None and wc.count:
             if self.integ.explicit:
                 raise ValueError("couplers need the newmark integrator")
-            self.couplers = CouplerSolve(fleet.couplers, V, fleet.active, self.integ.Ainv, dt, self.integ.beta,
-                                         self.integ.gamma)
-        self.coupler_force = np.zeros((S, 0 if self.couplers is None else fleet.couplers.count))
+            ig = self.integ if whole is None else _bodies_integrator(whole_fleet, scheme, dt)
+            solve = CouplerSolve(wc, len(whole_fleet.ids), whole_fleet.active, ig.Ainv, dt, ig.beta, ig.gamma)
+            part = solve.part(indices)
+            if part.count:
+                self.couplers, self.part = solve, part
+        self.coupler_force = np.zeros((S, 0 if self.couplers is None else self.couplers.count))   # λ, every coupler
         self.tensile_steps = np.zeros((S, nw), np.int64)
         self.tensile_total = 0             # wheel-steps with a tensile contact force, every case (a node's count)
         self.step_index = 0
         self.state = None
         self.contact_force = np.tile(fleet.static_force, (S, 1))   # eq. (5), at the last completed exchange
         self._sent = None
+        self._free = None                  # the free step's contact forces, until finish_step
 
     def _warm_up(self):
         """Load (or compile) the step kernels now, on zero cases, not inside the first step (where a
@@ -336,12 +354,33 @@ class VehicleComponent:
         ic = np.tile(self.ic, (1, self.V))
         self.state[0] = np.where(mask, self.state[0] + ic, self.state[0])
         f = self._body_force(w, wd)
-        if self.couplers is not None:
-            f = f + self.couplers.body_force(self.state[0])
+        if self.part is not None:
+            # k_c δ at n after the jump: λ of the last step (= k_c δ_n) plus the jump of δ; every
+            # vehicle of a coupled train enters at the same step, so each component knows it
+            entering = (self.fleet_entry == n) & self.ic.any(axis=1)[:, None]
+            f = f + self.part.body_force(self.coupler_force + self.couplers.entry_jump(entering, self.ic))
         self.integ.reset_acceleration(self.state, f, mask)
 
     def step(self, kinematics):
-        """Contact forces for the bridge step n -> n+1; advances the vehicles to n+1."""
+        """Contact forces for the bridge step n -> n+1; advances the vehicles to n+1. With couplers
+        the component must hold every coupled vehicle (else ``exchange.VehicleEnd`` runs the split)."""
+        self.free_step(kinematics)
+        lam = None
+        if self.part is not None:
+            if self.part.count != 2 * self.couplers.count:
+                raise ValueError("this component holds some vehicles of a coupled train: step it through "
+                                 "exchange.VehicleEnd, which exchanges the coupler points")
+            points = np.empty((self.S, self.couplers.count, 2))
+            self.part.scatter(self.coupler_points(), points)
+            lam = self.couplers.forces(points)
+        return self.finish_step(lam)
+
+    def coupler_points(self):
+        """(S, k) free displacements at n+1 of this component's coupler points (after free_step)."""
+        return self.part.points(self.state[0])
+
+    def free_step(self, kinematics):
+        """Step (a) of the split (couplers.py): the vehicles advance freely to n+1 (no coupler forces)."""
         w, wd, wdd = kinematics
         dt = self.dt
         self._apply_entries(self.step_index, w, wd)
@@ -359,11 +398,18 @@ class VehicleComponent:
             _newmark_vehicles_step(d, v, a, np.ascontiguousarray(w), np.ascontiguousarray(wd),
                                    np.ascontiguousarray(wdd), dt, self.integ.beta, self.integ.gamma, self._Ainv,
                                    self._K, self._C, self._G, f.k, f.c, self._vehicle, self._static, force)
-            if self.couplers is not None:
-                # the bodies moved freely to n+1: add the exact coupler forces at n+1 (couplers.py)
-                self.coupler_force = self.couplers.forces(d)
-                dd, dv = self.couplers.correct(self.state, self.coupler_force)
-                force -= rowdot(dd, self._GbigT) * f.k + rowdot(dv, self._GbigT) * f.c
+        self._free = force
+
+    def finish_step(self, lam=None):
+        """Step (c): with the coupler forces λ (S, n_c) at n+1 (couplers.CouplerSolve.forces, or None
+        without couplers), finish n -> n+1; returns the contact forces for the bridge's step."""
+        force, self._free = self._free, None
+        if lam is not None:
+            # the bodies moved freely to n+1: add the exact coupler forces at n+1 (couplers.py)
+            f = self.fleet
+            self.coupler_force = lam
+            dd, dv = self.part.correct(self.state, lam)
+            force -= rowdot(dd, self._GbigT) * f.k + rowdot(dv, self._GbigT) * f.c
         self.step_index += 1
         self._sent = force
         return force
@@ -383,10 +429,11 @@ class VehicleComponent:
         self.speeds = self.speeds[mask]
         self.S = self.speeds.size
         self.state = [x[mask] for x in self.state]
-        for name in ("entry_step", "tensile_steps", "contact_force", "ic", "coupler_force"):
+        for name in ("entry_step", "fleet_entry", "tensile_steps", "contact_force", "ic", "coupler_force"):
             setattr(self, name, getattr(self, name)[mask])
-        if self._sent is not None:
-            self._sent = self._sent[mask]
+        for name in ("_sent", "_free"):
+            if getattr(self, name) is not None:
+                setattr(self, name, getattr(self, name)[mask])
 
     def body_state(self):
         """(displacement, velocity, acceleration) of every vehicle body, each (S, V, 3)."""

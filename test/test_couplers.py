@@ -214,9 +214,136 @@ def test_coupled_train_gets_its_initial_condition_at_once(tmp_path):
     assert entry[1] > entry[0] and list(ic) == [entry[0], entry[0]]
 
 
-def test_vehicle_nodes_refuse_a_coupled_train(tmp_path):
-    """Vehicle nodes do not exchange coupler forces: one car of a coupled train is refused, naming why."""
+def three_car_scenario(tmp_path):
+    """The coupled scenario with a three-car train (two couplers: the middle car has both points)."""
+    path = coupled_scenario(tmp_path)
+    train = yaml.safe_load((tmp_path / "train.yaml").read_text())
+    train["consist"][0]["count"] = 3
+    (tmp_path / "train.yaml").write_text(yaml.safe_dump(train))
+    return path
+
+
+def split_run(case, order=None):
+    """The nodes' protocol in process: one exchange sender and one vehicle end per vehicle
+    (Case.vehicle_end, as every vehicle node builds it), the coupler points of every vehicle handed
+    to every other end (in `order`), then the forces. Returns the histories (D, bodies, contact)."""
+    ex = case.exchange()
+    V = len(case.vehicle_ids)
+    ends = [case.vehicle_end([v]) for v in range(V)]
+    order = list(range(V)) if order is None else order
+    D, body, contact = [], [], []
+    for n in range(case.n_steps + 1):
+        cf = [end.take(n, ex.kinematics(v)) for v, end in enumerate(ends)]
+        D.append(ex.displacement[0].copy())
+        body.append(np.concatenate([end.component.state[0][0] for end in ends]))
+        contact.append(np.concatenate([c[0] for c in cf]))
+        if n == case.n_steps:
+            break
+        points = {}
+        for v in order:
+            points.update(ends[v].free())
+        for v in order:
+            for u, z in points.items():
+                if u not in ends[v].own:
+                    ends[v].put_points(u, n, z)
+        for v in order:
+            ex.put(v, n, ends[v].give())
+        ex.advance()
+    return np.array(D), np.array(body), np.array(contact)
+
+
+def whole_run(case):
+    """The in-process partitioned loop's step (coupling.run_partitioned): one end holds every vehicle."""
+    ex = case.exchange()
+    end = case.vehicle_end(np.arange(len(case.vehicle_ids)))
+    D, body, contact = [], [], []
+    for n in range(case.n_steps + 1):
+        kin = ex.kinematics()
+        cf = end.take(n, kin)
+        D.append(ex.displacement[0].copy())
+        body.append(end.component.state[0][0].copy())
+        contact.append(cf[0].copy())
+        if n == case.n_steps:
+            break
+        forces = end.give()
+        for v, sl in enumerate(case.wheels):
+            ex.put(v, n, forces[:, sl])
+        ex.advance()
+    return np.array(D), np.array(body), np.array(contact)
+
+
+@pytest.fixture(scope="module")
+def three_cars(tmp_path_factory):
+    case = Case(str(three_car_scenario(tmp_path_factory.mktemp("three"))), "60 mph", "bounce_roll")
+    return case, whole_run(case)
+
+
+def test_the_split_step_equals_the_whole_step(three_cars):
+    """A vehicle node's share of a coupled train (Case.vehicle_end of one car: free step, the other
+    cars' coupler points, the same solve, its own correction) gives the in-process run's numbers,
+    and in any order the points arrive."""
+    case, (D, body, contact) = three_cars
+    assert case.vehicle_component([1]).part.count == 2 and case.vehicle_component([0]).part.count == 1
+    for order in ([0, 1, 2], [2, 0, 1]):
+        d2, b2, c2 = split_run(case, order)
+        for a, b, what in ((d2, D, "bridge DOFs"), (b2, body, "bodies"), (c2, contact, "contact forces")):
+            err = np.max(np.abs(a - b)) / np.max(np.abs(b))
+            print(f"\nsplit {order} vs whole, {what}: max rel {err:.2e}")
+            assert err <= 1e-12, what
+    # the joint really acts: the cars' coupler points move together, the coupler force is not small
+    comp = case.vehicle_component([0, 1, 2])
+    delta = body @ comp.couplers.C.T
+    assert np.max(np.abs(delta)) < 1e-3 * np.max(np.abs(body[:, [0, 3, 6]]))
+
+
+def test_the_whole_end_is_the_partitioned_run(three_cars):
+    """coupling.run_partitioned (what `bridge-sim run` and the ROS tests' reference use) goes
+    through the same split: its bridge history is the whole end's, bit for bit."""
+    case, (D, _, _) = three_cars
+    sc = case.scenario
+    s = case.setup
+    model = s.model
+    rec = coupling.Recorder(model, 1, case.n_steps, np.arange(len(model.member_ids)),
+                            np.arange(len(model.joint_ids)), True, s.fleet, True)
+    coupling.run_partitioned(s, sc, case.ic, rec)
+    ref = model.response(D)
+    nj = len(model.joint_ids)
+    assert np.array_equal(rec.joint[:, 0], ref[:, :nj])
+
+
+def test_coupler_points_are_refused_when_wrong(three_cars):
+    """An end takes each other coupled vehicle's points once per step, of the right size, and
+    gives its forces only with all of them."""
+    from bridge_sim.exchange import Refused
+    case, _ = three_cars
+    ex = case.exchange()
+    ends = [case.vehicle_end([v]) for v in range(3)]
+    for v, end in enumerate(ends):
+        end.take(0, ex.kinematics(v))
+    own = ends[1].free()
+    assert set(own) == {1} and own[1].shape == (1, 2)
+    with pytest.raises(Refused, match="incomplete: step 0: coupler points still due from vehicle car_1, vehicle car_3"):
+        ends[1].give()
+    z0 = ends[0].free()[0]
+    with pytest.raises(Refused, match="wrong_step"):
+        ends[1].put_points(0, 1, z0)
+    with pytest.raises(Refused, match="wrong_size"):
+        ends[1].put_points(0, 0, np.zeros((1, 2)))
+    with pytest.raises(Refused, match="unknown_vehicle"):
+        ends[1].put_points(1, 0, own[1])
+    assert ends[1].put_points(0, 0, z0) == 1
+    with pytest.raises(Refused, match="duplicate"):
+        ends[1].put_points(0, 0, z0)
+    assert ends[1].points_due == [2]
+
+
+def test_a_whole_train_component_still_steps_alone(tmp_path):
+    """VehicleComponent.step (every coupled car in one component) and a share of a train refused there."""
     case = Case(str(coupled_scenario(tmp_path)))
-    with pytest.raises(InputError, match="couplers"):
-        case.vehicle_component([0])
     assert case.vehicle_component([0, 1]).couplers is not None
+    s = case.setup
+    part = case.vehicle_component([0])
+    zero = tuple(np.zeros((1, s.layout.subset([0]).n_wheels)) for _ in range(3))
+    part.start(zero)
+    with pytest.raises(ValueError, match="exchange.VehicleEnd"):
+        part.step(zero)
