@@ -27,7 +27,7 @@ from rosgraph_msgs.msg import Clock
 
 from ..case import Case, find_ic, parse_speed  # noqa: F401  (the nodes' case; parse_speed, find_ic re-exported)
 from ..errors import InputError, SimulationError
-from ..exchange import OUT_OF_RANGE, Refused, VehicleEnd
+from ..exchange import OUT_OF_RANGE, Refused
 from . import lockstep, messages, topics
 from .managed import ManagedNode, declare  # noqa: F401  (declare: re-exported for the other nodes)
 from bridge_sim_msgs.msg import BridgeModel, BridgeResponse, VehicleState, WheelContactForces, WheelKinematics
@@ -113,7 +113,13 @@ class BridgeNode(ManagedNode):
         self.remote = remote
         self.local = [v for v in range(V) if v not in remote]
         self.exchange = case.exchange()
-        self.local_end = VehicleEnd(case.vehicle_component(self.local), case.n_steps) if self.local else None
+        self.local_end = case.vehicle_end(self.local) if self.local else None
+        split = [] if self.local_end is None else [v for v in self.local_end.coupled if v not in self.local]
+        if split:
+            raise InputError(case.scenario.file, "expected_vehicles",
+                             f"vehicles {', '.join(case.vehicle_ids[v] for v in split)} of a coupled train run as "
+                             f"vehicle nodes and others of it inside the bridge node; run every vehicle of a coupled "
+                             f"train as a node, or every one inside the bridge node")
         self.dt, self.N = s.dt, case.n_steps
 
         qos = topics.lockstep_qos()

@@ -20,7 +20,8 @@ from numba import njit
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 
-from bridge_sim_msgs.msg import BridgeModel, BridgeResponse, VehicleState, WheelContactForces, WheelKinematics
+from bridge_sim_msgs.msg import (BridgeModel, BridgeResponse, CouplerState, VehicleState, WheelContactForces,
+                                 WheelKinematics)
 
 from ..case import wheel_counts
 from ..exchange import DUPLICATE, WRONG_STEP
@@ -38,12 +39,13 @@ def kind_of(reason):
 # ---------------------------------------------------------------- CDR layout
 # The wire layout of each type, from its rosidl definition (the one CDR walker is cdr.py).
 FIELDS = {cls: plan(cls) for cls in (WheelKinematics, WheelContactForces, VehicleState, BridgeResponse, Clock)}
+LAYOUTS = {**FIELDS, CouplerState: plan(CouplerState)}     # and the coupler round's (couplers.py)
 _U32 = struct.Struct("<I")
 
 
 def decode(buf, msg_type):
     """A raw CDR message as a namespace of its fields (numbers as int, arrays as numpy views)."""
-    return cdr.decode(buf, msg_type, FIELDS.get(msg_type))
+    return cdr.decode(buf, msg_type, LAYOUTS.get(msg_type))
 
 
 def f64(values):
@@ -68,7 +70,7 @@ class RawOut:
     def __init__(self, template, dt):
         self.type = type(template)
         self.buf = bytearray(cdr.serialize(template))
-        self.offsets = walk(self.buf, FIELDS[self.type])
+        self.offsets = walk(self.buf, LAYOUTS[self.type])
         self.dt = dt
         self._stamp = self.offsets["sec"][0]
         self._step = self.offsets["step"][0] if "step" in self.offsets else None
@@ -147,6 +149,20 @@ class StateOut(RawOut):
         self.acceleration[:] = acceleration[:k]
         self.contact_force[:] = contact_force
         self.wheel_position[:] = wheel_position
+        return self.buf
+
+
+class CouplerStateOut(RawOut):
+    """CouplerState of one vehicle: the free displacements of its coupler points (vehicle -> vehicles)."""
+
+    def __init__(self, vehicle_id, vehicle_index, couplers, dt, frame_id=""):
+        super().__init__(CouplerState(header=_header(frame_id), vehicle_id=vehicle_id, vehicle_index=int(vehicle_index),
+                                      couplers=[int(c) for c in couplers], displacement=_zeros(len(couplers))), dt)
+        self.displacement = self.view("displacement")
+
+    def fill(self, step, displacement):
+        self.set_step(step)
+        self.displacement[:] = displacement
         return self.buf
 
 
@@ -285,22 +301,19 @@ class KinematicsIn:
         return msg.step, None, reason
 
 
-class ForcesIn:
-    """The bridge's reader of WheelContactForces: a message laid out exactly as this scenario's
-    vehicle nodes send it (length, count words, its vehicle's id and index) is checked and read
-    by :meth:`read_into` (:class:`FixedLayout`); any other goes through :meth:`read` (:func:`decode`)
-    and :func:`check_forces`."""
+class _PerVehicleIn:
+    """Fixed layouts (:class:`FixedLayout`) of one message type as each vehicle's node sends it,
+    keyed by length and the vehicle's index; subclasses register them with :meth:`_add`."""
 
-    def __init__(self, vehicle_ids, wheel_counts, dt, frame_id=""):
-        self.layouts = {}                                # length -> (index offset, {index: (FixedLayout, tensile offset)})
-        for v, (vid, nw) in enumerate(zip(vehicle_ids, wheel_counts)):
-            t = ForcesOut(vid, v, nw, dt, frame_id)
-            off = t.offsets
-            fixed = [(off["#" + k], 4) for k in ("frame_id", "vehicle_id", "force")]
-            fixed += [(off["vehicle_id"][0], off["vehicle_id"][1]), (off["vehicle_index"][0], 4)]
-            lay = FixedLayout(t.buf, fixed, off["step"][0], [off["force"][0]])
-            self.layouts.setdefault(len(t.buf), (off["vehicle_index"][0], {}))[1][v] = (lay, off["tensile_count"][0])
-        self.vehicle_ids, self.wheel_counts = list(vehicle_ids), list(wheel_counts)
+    def _add(self, template, v, counts, values, extra=()):
+        """template's layout for vehicle v: its count words `counts`, id, index and `extra` fixed;
+        the float64 run `values` read. Returns the template's offsets."""
+        off = template.offsets
+        fixed = [(off["#" + k], 4) for k in ("frame_id", "vehicle_id") + counts]
+        fixed += [(off["vehicle_id"][0], off["vehicle_id"][1]), (off["vehicle_index"][0], 4), *extra]
+        lay = FixedLayout(template.buf, fixed, off["step"][0], [off[values][0]])
+        self.layouts.setdefault(len(template.buf), (off["vehicle_index"][0], {}))[1][v] = lay
+        return off
 
     def vehicle_of(self, buf):
         """The vehicle index of a message laid out as that vehicle's node sends it, else None."""
@@ -310,16 +323,73 @@ class ForcesIn:
         v = _U32.unpack_from(buf, known[0])[0]
         return v if v in known[1] else None
 
+
+class ForcesIn(_PerVehicleIn):
+    """The bridge's reader of WheelContactForces: a message laid out exactly as this scenario's
+    vehicle nodes send it (length, count words, its vehicle's id and index) is checked and read
+    by :meth:`read_into` (:class:`FixedLayout`); any other goes through :meth:`read` (:func:`decode`)
+    and :func:`check_forces`."""
+
+    def __init__(self, vehicle_ids, wheel_counts, dt, frame_id=""):
+        self.layouts = {}                                # length -> (index offset, {index: FixedLayout})
+        self._tensile_at = {}                            # index -> offset of tensile_count
+        for v, (vid, nw) in enumerate(zip(vehicle_ids, wheel_counts)):
+            off = self._add(ForcesOut(vid, v, nw, dt, frame_id), v, ("force",), "force")
+            self._tensile_at[v] = off["tensile_count"][0]
+        self.vehicle_ids, self.wheel_counts = list(vehicle_ids), list(wheel_counts)
+
     def read_into(self, buf, v, step, out):
         """(code, tensile_count) for a message of vehicle v (see :meth:`vehicle_of`): the forces go
         into out (1, n_wheels) only if the code is OK."""
-        lay, tens_at = self.layouts[len(buf)][1][v]
-        code, _ = lay.read(buf, step, out)
-        return code, (_U32.unpack_from(buf, tens_at)[0] if code == OK else 0)
+        code, _ = self.layouts[len(buf)][1][v].read(buf, step, out)
+        return code, (_U32.unpack_from(buf, self._tensile_at[v])[0] if code == OK else 0)
 
     def read(self, buf):
         """A namespace with step, vehicle_id, vehicle_index, force, tensile_count; ValueError if malformed."""
         return decode(buf, WheelContactForces)
+
+
+class CouplerStatesIn(_PerVehicleIn):
+    """A vehicle node's reader of the other coupled vehicles' CouplerState: a message laid out
+    exactly as that vehicle's node sends it (length, count words, id, index, coupler indices) is
+    checked and read by :meth:`read_into` (:class:`FixedLayout`); any other goes through
+    :meth:`read` (:func:`decode`) and :func:`check_coupler_state`.
+
+    slots: {vehicle index: the couplers it takes part in} (``exchange.VehicleEnd.slots``)."""
+
+    def __init__(self, vehicle_ids, slots, dt, frame_id=""):
+        self.layouts = {}                                # length -> (index offset, {index: FixedLayout})
+        for v, couplers in slots.items():
+            t = CouplerStateOut(vehicle_ids[v], v, couplers, dt, frame_id)
+            self._add(t, v, ("couplers", "displacement"), "displacement",
+                      extra=[(t.offsets["couplers"][0], 4 * len(couplers))])
+        self.vehicle_ids = list(vehicle_ids)
+        self.slots = {v: [int(c) for c in cs] for v, cs in slots.items()}
+
+    def read_into(self, buf, v, step, out):
+        """(code, step read) of a message of vehicle v (see :meth:`vehicle_of`); the displacements
+        go into out (1, k) only if the code is OK."""
+        return self.layouts[len(buf)][1][v].read(buf, step, out)
+
+    def read(self, buf):
+        """A namespace with step, vehicle_id, vehicle_index, couplers, displacement; ValueError if malformed."""
+        return decode(buf, CouplerState)
+
+
+def check_coupler_state(msg, step, vehicle_ids, slots):
+    """Another vehicle's CouplerState for a vehicle at ``step``: None if usable, else a reason."""
+    i = msg.vehicle_index
+    if i >= len(vehicle_ids) or msg.vehicle_id != vehicle_ids[i] or i not in slots:
+        return (f"{UNKNOWN_VEHICLE}: coupler state of vehicle {msg.vehicle_id!r} with index {i}, which is not "
+                f"a coupled vehicle of this system")
+    if msg.step != step:
+        return f"{WRONG_STEP}: coupler state of vehicle {msg.vehicle_id} for step {msg.step} while this vehicle is at step {step}"
+    if [int(c) for c in msg.couplers] != list(slots[i]) or len(msg.displacement) != len(slots[i]):
+        return (f"{WRONG_SIZE}: vehicle {msg.vehicle_id} sent couplers {[int(c) for c in msg.couplers]} with "
+                f"{len(msg.displacement)} displacements, it takes part in couplers {list(slots[i])}")
+    if not np.isfinite(f64(msg.displacement).sum()):
+        return f"{NON_FINITE}: vehicle {msg.vehicle_id} sent non-finite coupler displacements at step {step}"
+    return None
 
 
 def check_forces(msg, step, vehicle_ids, wheel_counts):

@@ -45,8 +45,8 @@ TALLY_PERIOD = 5.0              # s between log lines tallying refused messages
 
 def known_topics():
     """bridge_sim topics (relative names) -> (message class, the QoS their publishers offer)."""
-    from bridge_sim_msgs.msg import (BridgeModel, BridgeResponse, ImpactEnvelope, MeasuredEnvelope, MeasuredValue,
-                                     VehicleState, WheelContactForces, WheelKinematics)
+    from bridge_sim_msgs.msg import (BridgeModel, BridgeResponse, CouplerState, ImpactEnvelope, MeasuredEnvelope,
+                                     MeasuredValue, VehicleState, WheelContactForces, WheelKinematics)
     from diagnostic_msgs.msg import DiagnosticArray
     from rosgraph_msgs.msg import Clock
     from visualization_msgs.msg import MarkerArray
@@ -67,6 +67,7 @@ def known_topics():
         topics.WHEEL_KINEMATICS: (WheelKinematics, lock),
         topics.CONTACT_FORCES: (WheelContactForces, lock),
         topics.VEHICLE_STATE: (VehicleState, lock),
+        topics.COUPLER_STATES: (CouplerState, lock),
         topics.IMPACT_ENVELOPE: (ImpactEnvelope, lock),
         topics.DIAGNOSTICS: (DiagnosticArray, topics.diagnostics_qos),
         topics.CLOCK: (Clock, topics.clock_qos),

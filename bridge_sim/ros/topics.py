@@ -6,6 +6,7 @@ WHEEL_KINEMATICS = "wheel_kinematics"      # bridge_sim_msgs/WheelKinematics, br
 CONTACT_FORCES = "contact_forces"          # bridge_sim_msgs/WheelContactForces, each vehicle -> bridge
 BRIDGE_RESPONSE = "bridge_response"        # bridge_sim_msgs/BridgeResponse
 VEHICLE_STATE = "vehicle_state"            # bridge_sim_msgs/VehicleState
+COUPLER_STATES = "coupler_states"          # bridge_sim_msgs/CouplerState, each coupled vehicle -> the others
 BRIDGE_MODEL = "bridge_model"              # bridge_sim_msgs/BridgeModel, latched (transient local)
 IMPACT_ENVELOPE = "impact_envelope"        # bridge_sim_msgs/ImpactEnvelope
 DIAGNOSTICS = "diagnostics"                # diagnostic_msgs/DiagnosticArray (or /diagnostics: absolute_diagnostics)

@@ -8,8 +8,15 @@ its state only and exits. It waits for ``state_subscribers`` listeners on vehicl
 answering step 0, so no state is lost; it exits with an error if the bridge goes away or sends
 nothing for ``step_timeout`` s. No physics here.
 
+A vehicle of a coupled train (couplers.py) takes one more round per step: after its free step it
+publishes its CouplerState(n) on coupler_states, takes every other coupled vehicle's
+CouplerState(n) from there (they may come before its own kinematics), and only then has its
+forces of step n (``exchange.VehicleEnd``: free, put_points, give). A coupled vehicle that goes
+away or stays silent for ``step_timeout`` s stops it with an error naming that vehicle.
+
 Its node name is ``vehicle_<index>`` (the bridge looks for it by that name).
 """
+import struct
 import sys
 import time
 
@@ -19,11 +26,11 @@ from rclpy.node import Node
 
 from ..case import Case
 from ..errors import InputError
-from ..exchange import VehicleEnd
+from ..exchange import Refused
 from . import lockstep, messages, topics
 from .bridge_node import LockstepError, declare, run_node, vehicle_node_name, _wants_help
 from .managed import ManagedNode
-from bridge_sim_msgs.msg import VehicleState, WheelContactForces, WheelKinematics
+from bridge_sim_msgs.msg import CouplerState, VehicleState, WheelContactForces, WheelKinematics
 
 PARAMS = {
     "scenario": ("", "Scenario YAML file (the same as the bridge's)."),
@@ -78,6 +85,7 @@ class VehicleNode(ManagedNode):
         super().__init__(vehicle_node_name(vehicle_index), **kwargs)
         self.vehicle_index = vehicle_index
         self.pending = []                  # kinematics taken while inactive (deactivated), answered on activate
+        self.pending_couplers = []         # and the other vehicles' coupler states
         self.refusal_listener = lockstep.fq_name(self.get_namespace(), "bridge")
         self.refusal_wait = 15.0           # the bridge may still be starting
         self.autostart_now()
@@ -96,7 +104,7 @@ class VehicleNode(ManagedNode):
         self.index = v = vehicle_index
         self.vehicle_id = case.vehicle_ids[v]
         self.wheels = case.wheels[v]
-        self.end = VehicleEnd(case.vehicle_component([v]), case.n_steps)
+        self.end = case.vehicle_end([v])
         s = case.setup
         self.dt, self.N = s.dt, case.n_steps
         qos = topics.lockstep_qos()
@@ -112,6 +120,17 @@ class VehicleNode(ManagedNode):
         nw = case.wheel_counts[v]
         self.forces_out = messages.ForcesOut(self.vehicle_id, v, nw, s.dt, frame)
         self.state_out = messages.StateOut(self.vehicle_id, messages.vehicle_dofs(s.fleet, v), nw, s.dt, frame)
+        self.peers = [u for u in self.end.coupled if u != v]     # the other vehicles of its coupled train(s)
+        self.waiting_since = None          # when its coupler state of this step went out (waiting for the peers')
+        if self.end.coupled:
+            slots = {u: self.end.slots(u)[1] for u in self.end.coupled}
+            self.pub_couplers = self.create_publisher(CouplerState, topics.COUPLER_STATES, qos)
+            self.sub_couplers = self.create_subscription(CouplerState, topics.COUPLER_STATES, self._on_couplers, qos,
+                                                         raw=True)
+            self._publish_couplers = lockstep.raw_publisher_fn(self.pub_couplers)
+            self.couplers_out = messages.CouplerStateOut(self.vehicle_id, v, slots[v], s.dt, frame)
+            self.couplers_in = messages.CouplerStatesIn(case.vehicle_ids, slots, s.dt, frame)
+            self.points_in = {u: np.zeros((1, len(slots[u]))) for u in self.peers}
         self.step = 0                      # the step whose kinematics are expected next
         self.done = False
         self.error = None
@@ -136,6 +155,13 @@ class VehicleNode(ManagedNode):
             cf = end.take(n, k)[0]
             d, v, a = comp.body_state()
             self.state_out.fill(n, d[0, 0], v[0, 0], a[0, 0], cf, pos[self.wheels])
+            if n < self.N and self.peers:      # the coupler round, the peers' states read as they come
+                self.couplers_out.fill(n, end.free()[self.index][0])
+                for u in self.peers:
+                    out = messages.CouplerStateOut(c.vehicle_ids[u], u, end.slots(u)[1], self.dt, self.frame)
+                    self.couplers_in.read_into(bytes(out.fill(n, np.zeros(out.displacement.size))), u, n,
+                                               self.points_in[u])
+                    end.put_points(u, n, self.points_in[u])
             if n < self.N:
                 self.forces_out.fill(n, end.give()[0], comp.tensile_total)
 
@@ -144,6 +170,9 @@ class VehicleNode(ManagedNode):
         pending, self.pending = self.pending, []
         for buf in pending:
             self._on_kinematics(buf)
+        pending, self.pending_couplers = self.pending_couplers, []
+        for buf in pending:
+            self._on_couplers(buf)
 
     def _on_kinematics(self, buf):
         if self.done:
@@ -175,11 +204,18 @@ class VehicleNode(ManagedNode):
             p = self.params
             recorder = ({lockstep.fq_name(self.get_namespace(), p["recorder_node"]): "the recorder"}
                         if p["wait_for_recorder"] else {})
-            lockstep.wait_for_graph(self.context, [
-                lockstep.Need(self, self.pub_forces, "subscribers", recorder, count=1 + len(recorder),
-                              what="contact_forces subscribers (the bridge and the recorder)"),
-                lockstep.Need(self, self.pub_state, "subscribers", count=self.params["state_subscribers"],
-                              what="vehicle_state subscribers")], self.params["match_timeout"])
+            needs = [lockstep.Need(self, self.pub_forces, "subscribers", recorder, count=1 + len(recorder),
+                                   what="contact_forces subscribers (the bridge and the recorder)"),
+                     lockstep.Need(self, self.pub_state, "subscribers", count=self.params["state_subscribers"],
+                                   what="vehicle_state subscribers")]
+            if self.peers:                     # every other vehicle of the train, both ways
+                ns, ids = self.get_namespace(), self.case.vehicle_ids
+                peers = {lockstep.fq_name(ns, vehicle_node_name(u)): f"vehicle {ids[u]} (index {u})" for u in self.peers}
+                needs += [lockstep.Need(self, self.pub_couplers, "subscribers", {**peers, **recorder},
+                                        what="coupler_states subscribers (the other coupled vehicles, the recorder)"),
+                          lockstep.Need(self, self.sub_couplers, "publishers", peers,
+                                        what="coupler_states publishers (the other coupled vehicles)")]
+            lockstep.wait_for_graph(self.context, needs, self.params["match_timeout"])
         # The state is built and sent only while someone listens (the recorder, a monitor, Foxglove):
         # before step 0 the node has waited for the `state_subscribers` it was told to expect.
         state = None
@@ -190,11 +226,72 @@ class VehicleNode(ManagedNode):
             self._publish_state(state)
             self.done = True
             return
+        if self.peers:
+            # the coupler round: this vehicle's points out, then the forces once every peer's are in
+            self._publish_couplers(self.couplers_out.fill(n, end.free()[self.index][0]))
+            if state is not None:
+                self._publish_state(state)
+            self.waiting_since = time.monotonic()
+            self._give_if_complete()
+            return
         forces = end.give()
         self._publish_forces(self.forces_out.fill(n, forces[0], end.component.tensile_total))
         if state is not None:
             self._publish_state(state)
         self.step = n + 1
+
+    def _give_if_complete(self):
+        """With this vehicle's free step done and every peer's coupler state of the step in: the forces."""
+        end = self.end
+        if self.waiting_since is None or end.points_due:
+            return
+        n = self.step
+        forces = end.give()
+        self._publish_forces(self.forces_out.fill(n, forces[0], end.component.tensile_total))
+        self.waiting_since = None
+        self.step = n + 1
+
+    def _on_couplers(self, buf):
+        """Another coupled vehicle's CouplerState (this node's own come back too: skipped)."""
+        if self.done:
+            return
+        if not self.active:
+            self.pending_couplers.append(bytes(buf))
+            return
+        n = self.step
+        v = self.couplers_in.vehicle_of(buf)
+        if v == self.index:
+            return
+        if v is not None:                 # the hot path: a peer node's message, read and checked in one call
+            code, got = self.couplers_in.read_into(buf, v, n, self.points_in[v])
+            if code == messages.OK:
+                self._put_points(v, n, self.points_in[v])
+                return
+            if code == messages.STEP and 0 <= got < n:     # a repeat of an old step: ignore
+                return
+        try:
+            msg = self.couplers_in.read(buf)
+        except (ValueError, struct.error) as e:
+            self._warn(f"{messages.WRONG_SIZE}: malformed CouplerState ({e})")
+            return
+        if msg.vehicle_index == self.index and msg.vehicle_id == self.vehicle_id or 0 <= msg.step < n:
+            return
+        reason = messages.check_coupler_state(msg, n, self.case.vehicle_ids, self.couplers_in.slots)
+        if reason is not None:
+            self._warn(reason)
+            return
+        self._put_points(msg.vehicle_index, msg.step, messages.f64(msg.displacement)[None])
+
+    def _put_points(self, v, step, values):
+        try:
+            self.end.put_points(v, step, values)
+        except Refused as e:
+            self._warn(str(e))
+            return
+        self._give_if_complete()
+
+    def _warn(self, reason):
+        self.get_logger().warn(f"vehicle {self.vehicle_id}: rejected a coupler state: {reason}")
 
     @property
     def component(self):
@@ -208,6 +305,9 @@ class VehicleNode(ManagedNode):
     def tick(self):
         if self.done or not self.active:
             return
+        if self.waiting_since is not None:
+            self._check_peers(time.monotonic() - self.waiting_since)
+            return
         idle = time.monotonic() - self.last
         if idle < lockstep.SLICE:
             return
@@ -219,6 +319,28 @@ class VehicleNode(ManagedNode):
         elif idle > limit:
             self.fail(f"vehicle {self.vehicle_id}: no kinematics for step {self.step} from the bridge within {limit:g} s")
 
+    def _check_peers(self, idle):
+        """While this vehicle waits for coupler states: a peer that went away, or stayed silent too long."""
+        if idle < lockstep.SLICE:
+            return
+        due = self.end.points_due
+        ids, ns = self.case.vehicle_ids, self.get_namespace()
+        if self.sub_couplers.get_publisher_count() < len(self.end.coupled):
+            seen = {lockstep.fq_name(i.node_namespace, i.node_name)
+                    for i in self.get_publishers_info_by_topic(self.sub_couplers.topic_name)}
+            gone = [u for u in due if lockstep.fq_name(ns, vehicle_node_name(u)) not in seen]
+            if gone:
+                self.fail(f"vehicle {self.vehicle_id}: vehicle {', '.join(self._peer(u) for u in gone)} went away "
+                          f"while this vehicle waited for its coupler state of step {self.step}")
+                return
+        limit = self.params["step_timeout"]
+        if idle > limit:
+            self.fail(f"vehicle {self.vehicle_id}: no coupler state for step {self.step} from vehicle "
+                      f"{', '.join(self._peer(u) for u in due)} within {limit:g} s")
+
+    def _peer(self, u):
+        return f"{self.case.vehicle_ids[u]} (index {u}, node {vehicle_node_name(u)})"
+
     def fail(self, text):
         self.error = text
         self.done = True
@@ -228,7 +350,7 @@ class VehicleNode(ManagedNode):
     def finish(self, timeout=15.0):
         """Flush both publishers (see BridgeNode.finish); after a failure only the diagnostics, briefly."""
         from rclpy.duration import Duration
-        pubs = (self.pub_forces, self.pub_state)
+        pubs = (self.pub_forces, self.pub_state) + ((self.pub_couplers,) if self.peers else ())
         if self.error is not None:
             pubs, timeout = (self.pub_diag,), min(timeout, 1.0)
         for pub in pubs:

@@ -25,6 +25,7 @@ set(msg_files
   "msg/ImpactEnvelope.msg"
   "msg/MeasuredValue.msg"
   "msg/MeasuredEnvelope.msg"
+  "msg/CouplerState.msg"
 )
 
 rosidl_generate_interfaces(${PROJECT_NAME}
