@@ -87,6 +87,11 @@ class Case:
                                 self.scenario.solver.integrator, s.dt, s.speeds, self.ic, s.entry_x,
                                 whole=(s.fleet, s.layout, indices))
 
+    def coupled(self):
+        """{vehicle index: the couplers it takes part in} of every coupled vehicle (couplers.py)."""
+        c = self.setup.fleet.couplers
+        return {} if c is None else {v: c.of(v).tolist() for v in c.vehicles}
+
     def vehicle_end(self, indices):
         """The exchange's vehicle end of the vehicles `indices` (refusals name vehicles by id)."""
         from .exchange import VehicleEnd

@@ -50,6 +50,15 @@ class Couplers:
     def count(self):
         return int(self.lead.size)
 
+    @property
+    def vehicles(self):
+        """The vehicles some coupler joins, in order."""
+        return sorted(set(self.lead.tolist()) | set(self.trail.tolist()))
+
+    def of(self, vehicle):
+        """The couplers vehicle `vehicle` takes part in, in order (its front joint before its rear)."""
+        return np.flatnonzero((self.lead == vehicle) | (self.trail == vehicle))
+
     def matrix(self, n_vehicles, active):
         """C (n_c, 3V): δ = C q. Only DOFs a vehicle really has take part (a sprung mass has no pitch)."""
         C = np.zeros((self.count, 3 * n_vehicles))
@@ -102,7 +111,7 @@ class CouplerSolve:
         self.point_vehicle = np.stack([couplers.lead, couplers.trail], axis=1)            # (n_c, 2)
         lever = np.stack([couplers.lever_lead, couplers.lever_trail], axis=1)
         self.point_coef = np.stack([a[self.point_vehicle, 0], lever * a[self.point_vehicle, 1]], axis=-1)  # (n_c, 2, 2)
-        self.coupled = sorted(set(self.point_vehicle.ravel().tolist()))   # the vehicles some coupler joins
+        self.coupled = couplers.vehicles
 
     @property
     def count(self):

@@ -288,7 +288,8 @@ class VehicleEnd:
         return {v: z[:, c.part.slots_of[v]] for v in self.own}
 
     def slots(self, vehicle):
-        """How many coupler points vehicle `vehicle` (fleet index) sends; its couplers (indices)."""
+        """How many coupler points vehicle `vehicle` (fleet index) sends; its couplers (indices,
+        ``couplers.Couplers.of``)."""
         c, _ = self._slots[vehicle]
         return c.size, c
 

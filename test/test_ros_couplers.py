@@ -5,6 +5,9 @@ The test_warren crossing of test_ros_system.py (60 mph, dt = 5 ms) by three test
 universal joints (two couplers: the middle car's node takes part in both), entering with the
 bounce-and-roll initial condition; its helpers compare the runs.
 """
+import re
+import signal
+
 import numpy as np
 import pytest
 import yaml
@@ -112,3 +115,37 @@ def test_a_coupled_vehicle_node_that_never_starts_is_named(scenario, tmp_path):
     assert codes["bridge"] == 1 and codes["vehicle_0"] == 1 and codes["vehicle_2"] == 1
     for v in ("vehicle_0", "vehicle_2"):
         assert "the bridge went away" in system.log_text(v)
+
+
+def test_a_killed_coupled_vehicle_is_named_by_the_bridge(scenario, tmp_path):
+    """vehicle_1 (the middle car) is killed mid-run: its neighbours wait for its coupler state, so
+    the bridge misses all three cars' forces; it stops within step_timeout naming vehicle_1 as the
+    one whose coupler state never came (or, if the kill landed between its coupler state and its
+    forces, as the only silent car). The others stop by themselves."""
+    system = launcher.RosSystem(scenario, SPEED, IC, tmp_path, step_timeout=2.0, monitor=False)
+    killed = {}
+
+    def kill_at_100(step):
+        if not killed and step >= 100:
+            killed["step"] = step
+            system.kill("vehicle_1", signal.SIGKILL)
+    try:
+        system._init_local()
+        system.collector.on_step = kill_at_100
+        with pytest.raises(launcher.RosRunError) as err:
+            system.run(RUN_TIMEOUT)
+        codes = {n: p.poll() for n, p in system.procs.items()}
+    finally:
+        system.close()
+    msg = str(err.value)
+    print(f"\n{msg}")
+    car2 = "car_2 (index 1, node vehicle_1)"
+    m = re.search(r"bridge_node failed \(exit 1\): .*vehicle (.*) sent no contact forces for step (\d+) within 2 s"
+                  r"( \(coupled train: no coupler state for step \d+ from vehicle (.*)\))?", msg)
+    assert m, msg
+    silent_forces, stopped_at, silent_couplers = m.group(1), int(m.group(2)), m.group(4)
+    assert silent_couplers == car2 or (silent_couplers is None and silent_forces == car2), msg
+    assert f"no coupler state for step {stopped_at} " in msg or silent_couplers is None
+    assert killed["step"] <= stopped_at < reference(scenario, IC)["n"]
+    assert codes["bridge"] == 1 and codes["vehicle_1"] == -signal.SIGKILL
+    assert codes["vehicle_0"] == 1 and codes["vehicle_2"] == 1

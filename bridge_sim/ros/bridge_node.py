@@ -30,7 +30,8 @@ from ..errors import InputError, SimulationError
 from ..exchange import OUT_OF_RANGE, Refused
 from . import lockstep, messages, topics
 from .managed import ManagedNode, declare  # noqa: F401  (declare: re-exported for the other nodes)
-from bridge_sim_msgs.msg import BridgeModel, BridgeResponse, VehicleState, WheelContactForces, WheelKinematics
+from bridge_sim_msgs.msg import (BridgeModel, BridgeResponse, CouplerState, VehicleState, WheelContactForces,
+                                 WheelKinematics)
 
 DIAG_NAME = "bridge_sim: lockstep"
 
@@ -171,6 +172,15 @@ class BridgeNode(ManagedNode):
                 self.pub_tf.publish(tf)
         ns = self.get_namespace()
         self._vehicle_nodes = {lockstep.fq_name(ns, vehicle_node_name(v)): v for v in self.remote}
+        # A coupled train's nodes wait for each other's CouplerState before their forces: the last
+        # step each sent one (read only to name a silent one when the step deadline passes).
+        slots = {v: c for v, c in case.coupled().items() if v in remote}
+        self.coupler_seen = dict.fromkeys(slots, -1)
+        if slots:
+            self.couplers_in = messages.CouplerStatesIn(case.vehicle_ids, slots, s.dt, frame)
+            self._coupler_row = {v: np.zeros((1, len(c))) for v, c in slots.items()}
+            self.sub_couplers = self.create_subscription(CouplerState, topics.COUPLER_STATES, self._on_coupler_state,
+                                                         qos, raw=True)
 
     def warm(self):
         """One step of this node's hot path, on copies of the exchange and the local vehicles, so that
@@ -348,6 +358,13 @@ class BridgeNode(ManagedNode):
         if waiting == 0:
             self._advance()
 
+    def _on_coupler_state(self, buf):
+        v = self.couplers_in.vehicle_of(buf)
+        if v is not None:
+            code, got = self.couplers_in.read_into(buf, v, self.exchange.step, self._coupler_row[v])
+            if code != messages.LAYOUT:
+                self.coupler_seen[v] = max(self.coupler_seen[v], got)
+
     def _reject(self, reason):
         kind = messages.kind_of(reason)
         if kind == OUT_OF_RANGE:       # the exchange's force bound: its own counter (rejected_* keys are fixed)
@@ -399,7 +416,12 @@ class BridgeNode(ManagedNode):
             missing = [f"{self.case.vehicle_ids[v]} (index {v}, node {vehicle_node_name(v)})"
                        for v in self.remote if not self.exchange.got[v]]
             timeout = self.params["step_timeout"] + (self.params["match_timeout"] if self.step == 0 else 0.0)
-            self.fail(f"vehicle {', '.join(missing)} sent no contact forces for step {self.step} within {timeout:g} s")
+            silent = [f"{self.case.vehicle_ids[v]} (index {v}, node {vehicle_node_name(v)})"
+                      for v, seen in self.coupler_seen.items() if seen < self.step]
+            note = (f" (coupled train: no coupler state for step {self.step} from vehicle {', '.join(silent)})"
+                    if silent else "")
+            self.fail(f"vehicle {', '.join(missing)} sent no contact forces for step {self.step} within {timeout:g} s"
+                      + note)
 
     def fail(self, text):
         self.error = text
