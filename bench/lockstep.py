@@ -1,6 +1,6 @@
 """Lockstep steps/s of the bridge_sim node system, beside a naive rclpy baseline (not a test).
 
-    .venv/bin/python bench/lockstep.py [--repeat K]
+    .venv/bin/python bench/lockstep.py [--repeat K] [--only REGEX]
 
 Coupled runs of config/scenarios/bench_six_vehicles.yaml (test_warren truss, rigid-body cars,
 dt 2 ms, 3,546 steps; the one-vehicle case takes its first car only, same steps):
@@ -15,12 +15,18 @@ Both sides do the same physics (coupling.BridgeComponent, vehicles.VehicleCompon
 figures compare the transport. The steps/s are timed over the lockstep loop only (start-up and
 discovery excluded); the bridge_sim figures are those its bridge node logs. "physics only" is the
 same components called in one process without any messages: the ceiling for any transport.
+
+Before and after issue 8 in the same run: lockstep.Loop now runs on rclpy.experimental.
+EventsExecutor ("after"); the wait-set loop it replaced lives on in bench/waitset_loop.py only, and
+the rows marked "before" run the same node code on it (the nodes' processes started here with that
+loop, the composed run with it patched in).
 "raw lockstep messages" rows exchange the exact raw CDR buffers the nodes send, with no physics
-and no node code, driven three ways: bridge_sim's wait-set loop (lockstep.Loop),
-rclpy.executors.SingleThreadedExecutor and rclpy.experimental.EventsExecutor (only the executor
-differs). "transport only" runs the same node code (and the same naive loops) with the components replaced
-by stand-ins that do no physics: the message passing alone. "floor" is a minimal wait-set loop
-with no node code (what rclpy and Fast DDS alone cost on this machine at this moment).
+and no node code, driven four ways: the wait-set loop (before), lockstep.Loop (after),
+rclpy.executors.SingleThreadedExecutor and a bare rclpy.experimental.EventsExecutor (only the
+driver differs). "transport only" runs the same node code (and the same naive loops) with the
+components replaced by stand-ins that do no physics: the message passing alone. "floor" is a
+minimal wait-set loop with no node code (what rclpy and Fast DDS alone cost on this machine at
+this moment).
 """
 import argparse
 import os
@@ -102,8 +108,18 @@ class NullVehicle:
         return self._body
 
 
-def null_node(kind, scenario, v=None):
-    """A bridge_sim node process with its component replaced by a Null*: the node code as is."""
+def _loop(driver, context, node):
+    """The loop a node process runs on: lockstep.Loop (after) or the wait-set loop (before)."""
+    if driver == "waitset":
+        from waitset_loop import WaitSetLoop
+        return WaitSetLoop(context, [node])
+    from bridge_sim.ros import lockstep
+    return lockstep.Loop(context, [node])
+
+
+def node_process(kind, scenario, v=None, driver="loop", physics=True):
+    """A bridge_sim node process on the loop ``driver`` names; without physics its component is
+    replaced by a Null*. The node code runs as is."""
     import rclpy
 
     from bridge_sim.ros.bridge_node import BridgeNode
@@ -115,10 +131,14 @@ def null_node(kind, scenario, v=None):
         args += ["-p", f"vehicle_index:={v}", "-p", "state_subscribers:=0", "-p", "wait_for_recorder:=false"]
     rclpy.init(args=args)
     node = BridgeNode() if kind == "bridge" else VehicleNode(vehicle_index=v)
-    node.component = NullBridge(node.case) if kind == "bridge" else NullVehicle(node.case, v)
-    node.run()
+    if not physics:
+        node.component = NullBridge(node.case) if kind == "bridge" else NullVehicle(node.case, v)
+    loop = _loop(driver, node.context, node)
+    node.run(loop)
+    loop.close()
     if kind == "bridge":              # the lockstep loop only (start-up and discovery excluded), as the other rows
         print(f"RESULT {node.step} {node.wall_times[1]} {node.cpu_per_step}", flush=True)
+    node.destroy_node()
     rclpy.shutdown()
 
 
@@ -153,12 +173,14 @@ def run_processes(bridge_argv, vehicle_argvs, vehicle_cpu, vehicle_stream="stdou
     return steps / secs, cpu_b, float(np.mean(cpu_v)), cpu_b + sum(cpu_v)
 
 
-def null_run(scenario):
-    from bridge_sim.ros.bridge_node import Case
+def node_run(scenario, driver, physics=True):
+    """The bridge and vehicle node processes of ``scenario``, started here on the loop ``driver``."""
+    from bridge_sim.case import Case
     me = [sys.executable, __file__]
+    flag = [] if physics else ["--no-physics"]
     V = len(Case(str(scenario)).vehicle_ids)
-    return run_processes(me + ["null-bridge", str(scenario)],
-                         [me + ["null-vehicle", str(scenario), str(v)] for v in range(V)],
+    return run_processes(me + ["node-bridge", str(scenario), driver] + flag,
+                         [me + ["node-vehicle", str(scenario), str(v), driver] + flag for v in range(V)],
                          r"cpu (\d+) us/step", vehicle_stream="stderr")
 
 
@@ -231,16 +253,17 @@ def minimal_run(n_vehicles, steps):
                          r"MINIMAL_VEHICLE ([0-9.e+-]+)")
 
 
-# ---------------------------------------------------------------- executors: the same raw messages, three drivers
-DRIVERS = ("waitset", "single", "events")
+# ---------------------------------------------------------------- executors: the same raw messages, four drivers
+DRIVERS = {"waitset": "wait-set loop (before: bench/waitset_loop.py)", "loop": "lockstep.Loop (after: EventsExecutor)",
+           "single": "SingleThreadedExecutor", "events": "bare EventsExecutor"}
 
 
 def executor_loop(role, driver, wheel_counts, steps, index=0):
     """One node per process exchanging the bridge_sim lockstep messages as raw CDR (the exact buffers
     the nodes send: WheelKinematics of every wheel out, one WheelContactForces per vehicle back, on
-    the lockstep QoS), with no physics, driven by ``driver``: bridge_sim's wait-set loop
-    (lockstep.Loop), rclpy.executors.SingleThreadedExecutor, or rclpy.experimental.EventsExecutor,
-    each through spin_once. Only the executor differs between the rows."""
+    the lockstep QoS), with no physics, driven by ``driver``: the wait-set loop of before
+    (bench/waitset_loop.py), lockstep.Loop, rclpy.executors.SingleThreadedExecutor, or a bare
+    rclpy.experimental.EventsExecutor, each through spin_once. Only the driver differs between the rows."""
     import struct
 
     import rclpy
@@ -276,8 +299,8 @@ def executor_loop(role, driver, wheel_counts, steps, index=0):
             send(out.fill(n, force, 0))
         sub = node.create_subscription(WheelKinematics, topics.WHEEL_KINEMATICS, on_msg, q, raw=True)
     send = lockstep.raw_publisher_fn(pub)
-    if driver == "waitset":
-        loop = lockstep.Loop(ctx, [node])
+    if driver in ("waitset", "loop"):
+        loop = _loop(driver, ctx, node)
         spin = lambda: loop.spin_once(5.0)  # noqa: E731
     else:
         if driver == "single":
@@ -339,6 +362,18 @@ def bridge_sim_run(scenario, composed, out):
                  for n in system.procs if n.startswith("vehicle_")]
         return steps / secs, cpu_b, float(np.mean(cpu_v)), cpu_b + sum(cpu_v)
     return steps / secs, None, None, run.cpu_per_step
+
+
+def composed_before(scenario, out):
+    """(3) on the wait-set loop of before: run_composed with lockstep.Loop patched for this run."""
+    from waitset_loop import WaitSetLoop
+
+    from bridge_sim.ros import lockstep
+    real, lockstep.Loop = lockstep.Loop, WaitSetLoop
+    try:
+        return bridge_sim_run(scenario, True, out)
+    finally:
+        lockstep.Loop = real
 
 
 # ---------------------------------------------------------------- naive baseline
@@ -472,37 +507,45 @@ def main():
         steps, wc6 = case6.n_steps, [int(c) for c in case6.wheel_counts]
         print(f"scenario {six.name}: {steps} steps per run; {os.cpu_count()} cores; "
               f"load average {os.getloadavg()[0]:.2f} at start")
-        print(f"{'':52s} {'steps/s':>8s}   cpu us/step: bridge, per vehicle, all processes")
+        print(f"{'':82s} {'steps/s':>8s}   cpu us/step: bridge, per vehicle, all processes")
         rows = []
+        vs = lambda k: f"{k} vehicle{'s' * (k > 1)}"  # noqa: E731
+        before = "    before: the same nodes on the wait-set loop"
+        after = "    after: the same nodes started the same way (lockstep.Loop)"
         for label, fn in [
             ("physics only, 1 vehicle (no messages)", lambda: physics_only(one)),
             ("physics only, 6 vehicles (no messages)", lambda: physics_only(six)),
             ("(1) bridge_sim, 1 vehicle process", lambda: bridge_sim_run(one, False, tmp / "o1")),
+            (f"{after}, 1 vehicle process", lambda: node_run(one, "loop")),
+            (f"{before}, 1 vehicle process", lambda: node_run(one, "waitset")),
             ("    naive spin_once baseline, 1 vehicle process", lambda: naive_run(one)),
             ("(2) bridge_sim, 6 vehicle processes", lambda: bridge_sim_run(six, False, tmp / "o6")),
+            (f"{after}, 6 vehicle processes", lambda: node_run(six, "loop")),
+            (f"{before}, 6 vehicle processes", lambda: node_run(six, "waitset")),
             ("    naive spin_once baseline, 6 vehicle processes", lambda: naive_run(six)),
             ("(3) bridge_sim, 6 vehicles composed (1 process)", lambda: bridge_sim_run(six, True, tmp / "c6")),
-            ("transport only: bridge_sim nodes, 1 vehicle process", lambda: null_run(one)),
+            (f"{before}, 6 vehicles composed", lambda: composed_before(six, tmp / "b6")),
+            ("transport only: bridge_sim nodes, 1 vehicle process", lambda: node_run(one, "loop", physics=False)),
+            ("    transport only: nodes on the wait-set loop (before), 1", lambda: node_run(one, "waitset", False)),
             ("    transport only: naive baseline, 1 vehicle", lambda: naive_run(one, physics=False)),
-            ("transport only: bridge_sim nodes, 6 vehicle processes", lambda: null_run(six)),
+            ("transport only: bridge_sim nodes, 6 vehicle processes", lambda: node_run(six, "loop", physics=False)),
+            ("    transport only: nodes on the wait-set loop (before), 6", lambda: node_run(six, "waitset", False)),
             ("    transport only: naive baseline, 6 vehicles", lambda: naive_run(six, physics=False)),
             ("floor: minimal wait-set loop, no node code, 1 vehicle", lambda: minimal_run(1, steps)),
             ("floor: minimal wait-set loop, no node code, 6 vehicles", lambda: minimal_run(6, steps)),
-        ] + [(f"raw lockstep messages, {label}, {k} vehicle{'s' * (k > 1)}",
-              lambda d=d, k=k: executor_run(d, wc6[:k], steps))
-             for k in (1, 6) for d, label in zip(DRIVERS, ("wait-set loop (lockstep.Loop)",
-                                                           "SingleThreadedExecutor", "EventsExecutor"))]:
+        ] + [(f"raw lockstep messages, {label}, {vs(k)}", lambda d=d, k=k: executor_run(d, wc6[:k], steps))
+             for k in (1, 6) for d, label in DRIVERS.items()]:
             if args.only and not re.search(args.only, label):
                 continue
             try:
                 best = max((fn() for _ in range(args.repeat)), key=lambda r: r[0])
             except Exception as e:          # one failed row must not lose the others
-                print(f"{label:52s}   failed: {type(e).__name__}: {str(e)[-300:]}", flush=True)
+                print(f"{label:82s}   failed: {type(e).__name__}: {str(e)[-300:]}", flush=True)
                 rows.append((label, float("nan")))
                 continue
             rows.append((label, best[0]))
             cpu = "  ".join("    -" if c is None else f"{c:5.0f}" for c in best[1:])
-            print(f"{label:52s} {best[0]:8.0f}   {cpu}", flush=True)
+            print(f"{label:82s} {best[0]:8.0f}   {cpu}", flush=True)
         r = dict(rows)
         ratio = lambda a, b: r.get(a, float("nan")) / r.get(b, float("nan"))  # noqa: E731
         if not args.only:
@@ -513,13 +556,19 @@ def main():
                   f"{ratio('transport only: bridge_sim nodes, 1 vehicle process', '    transport only: naive baseline, 1 vehicle'):.2f}x, "
                   f"6 vehicles "
                   f"{ratio('transport only: bridge_sim nodes, 6 vehicle processes', '    transport only: naive baseline, 6 vehicles'):.2f}x")
-        for k in (1, 6):
-            base = f"raw lockstep messages, wait-set loop (lockstep.Loop), {k} vehicle{'s' * (k > 1)}"
-            for name in ("SingleThreadedExecutor", "EventsExecutor"):
-                other = f"raw lockstep messages, {name}, {k} vehicle{'s' * (k > 1)}"
-                if base in r and other in r:
-                    print(f"{name} / wait-set loop, {k} vehicle{'s' * (k > 1)}: {ratio(other, base):.2f}x "
-                          f"({'within' if ratio(other, base) >= 0.9 else 'not within'} 10 %)")
+        pairs = [(f"{after}, 1 vehicle process", f"{before}, 1 vehicle process"),
+                 (f"{after}, 6 vehicle processes", f"{before}, 6 vehicle processes"),
+                 ("(3) bridge_sim, 6 vehicles composed (1 process)", f"{before}, 6 vehicles composed"),
+                 ("transport only: bridge_sim nodes, 1 vehicle process",
+                  "    transport only: nodes on the wait-set loop (before), 1"),
+                 ("transport only: bridge_sim nodes, 6 vehicle processes",
+                  "    transport only: nodes on the wait-set loop (before), 6")]
+        pairs += [(f"raw lockstep messages, {DRIVERS[d]}, {vs(k)}", f"raw lockstep messages, {DRIVERS['waitset']}, {vs(k)}")
+                  for k in (1, 6) for d in ("loop", "single", "events")]
+        print("\nsteps/s against the wait-set loop of before (same run):")
+        for new, base in pairs:
+            if new in r and base in r:
+                print(f"  {new.strip()}: {ratio(new, base):.2f}x")
         print(f"load average {os.getloadavg()[0]:.2f} at the end (other work on the machine slows every figure)")
 
 
@@ -535,9 +584,9 @@ if __name__ == "__main__":
     elif cmd in ("exec-bridge", "exec-vehicle"):
         executor_loop(cmd.split("-")[1], sys.argv[2], [int(c) for c in sys.argv[3].split(",")], int(sys.argv[4]),
                       int(sys.argv[5]) if len(sys.argv) > 5 else 0)
-    elif cmd == "null-bridge":
-        null_node("bridge", sys.argv[2])
-    elif cmd == "null-vehicle":
-        null_node("vehicle", sys.argv[2], int(sys.argv[3]))
+    elif cmd == "node-bridge":
+        node_process("bridge", sys.argv[2], driver=sys.argv[3], physics=phys)
+    elif cmd == "node-vehicle":
+        node_process("vehicle", sys.argv[2], int(sys.argv[3]), driver=sys.argv[4], physics=phys)
     else:
         main()

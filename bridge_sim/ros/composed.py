@@ -1,4 +1,4 @@
-"""The composed run: every node of a bridge_sim system in this process, on one Loop (one wait set).
+"""The composed run: every node of a bridge_sim system in this process, on one Loop (one executor).
 The nodes' code runs as is; only the loop is shared."""
 import time
 from pathlib import Path
@@ -15,7 +15,7 @@ def _load_class(path):
 
 
 def run_composed(scenario_path, speed, ic_name, out_dir, timeout=600.0, domain_id=None, **options):
-    """Every node of the system in this process, on one Loop (one wait set)."""
+    """Every node of the system in this process, on one Loop (one executor)."""
     import rclpy
     from rclpy.parameter import Parameter
 
@@ -30,6 +30,7 @@ def run_composed(scenario_path, speed, ic_name, out_dir, timeout=600.0, domain_i
     did = lease.domain_id if lease else int(domain_id)
     ctx = local_context(did)
     nodes = []
+    loop = None
     t0 = time.monotonic()
     try:
         with _sigterm_as_interrupt():
@@ -90,6 +91,8 @@ def run_composed(scenario_path, speed, ic_name, out_dir, timeout=600.0, domain_i
     except (lockstep.MatchTimeout, lockstep.PublishError) as e:
         raise RosRunError(str(e)) from None
     finally:
+        if loop is not None:
+            loop.close()
         for n in nodes:
             try:
                 n.destroy_node()

@@ -1,33 +1,41 @@
-"""Lockstep plumbing over rclpy without an executor in the hot path.
+"""Lockstep plumbing over rclpy: one ``rclpy.experimental.EventsExecutor`` per process.
 
-The one place that touches rclpy's internal wait-set API
-(``rclpy.impl.implementation_singleton.rclpy_implementation.WaitSet``): measured on this machine,
-an executor's per-spin overhead costs far more than DDS itself (docs/ros.md), so nodes block on a
-wait set holding their subscriptions and take messages until none are left. bench/lockstep.py's
-"raw lockstep messages" rows drive the same raw messages with rclpy's executors (three runs on 2
-cores at load 14-20, December 2026, CPU per step over all processes): SingleThreadedExecutor
-took 3 to 4.5 times this loop's CPU (1172-1612 us against 356-513 with one vehicle, 7772-9759
-against 2145-3063 with six); rclpy.experimental.EventsExecutor came level with it (355-550 us
-and 2101-3029 us; steps/s 0.40x-1.64x of this loop's, the spread being the load). It is the
-candidate to replace this private API, once measured on a quiet machine.
+Why this executor. An executor's per-spin overhead used to cost far more than DDS itself
+(docs/ros.md), so the nodes blocked on rclpy's internal ``WaitSet`` instead. bench/lockstep.py's
+"raw lockstep messages" rows drive the same raw messages (no physics, no node code) with that
+wait-set loop, rclpy's ``SingleThreadedExecutor`` and its ``EventsExecutor``. On a quiet machine
+(17 December 2026) the EventsExecutor came within 10 % of the wait-set loop with one vehicle
+(3219 steps/s against 3261) and beat it with six (964 against 712, SingleThreadedExecutor 268), so
+the private API went (issue 8). bench/lockstep.py keeps the old loop, in bench/waitset_loop.py,
+as its "before" rows.
 
-* :class:`Loop` drives the subscriptions, timers and guard conditions of one or more nodes from
-  one wait set: the bridge_sim nodes alone (one process each) or all of them composed in one
-  process. It wakes at once on SIGINT/SIGTERM (rclpy's handlers shut the context down).
-* It also serves the nodes' services (parameter services, lifecycle services) from a second wait
-  set, polled without blocking at most every ``SERVICE_PERIOD`` s: ``ros2 param`` and a lifecycle
-  manager are answered during a run, and the hot path's wait set holds only what the lockstep
-  waits on (the services cost one extra non-blocking wait every 0.1 s).
-* A publish that fails inside a callback (a peer or the graph went away: ``RCLError: Failed to
-  publish``) becomes :class:`PublishError`, which the nodes report as a clean lockstep error.
+* :class:`Loop` runs the subscriptions, timers and services (parameter services, lifecycle
+  services) of one or more nodes on one EventsExecutor: the bridge_sim nodes alone (one process
+  each) or all of them composed in one process. ``ros2 param`` and a lifecycle manager are
+  answered during a run, by the executor itself. It wakes at once on SIGINT/SIGTERM (the executor
+  stops on rclpy's signal handlers; the context is then down).
+* An exception raised by a node's callback stops the loop at once and is raised by
+  :meth:`Loop.spin_once` as it was raised. (The executor itself would log it as FATAL with a
+  traceback, then lose count of the messages still queued; the Loop catches it inside the callback
+  instead, and drops what the executor still hands out in that spin.) A publish that fails (a
+  peer or the graph went away: ``RCLError: Failed to publish``) becomes :class:`PublishError`,
+  which the nodes report as a clean lockstep error. An exception in a service callback other than
+  those is logged and the request goes unanswered: a service must not stop the node.
 * :func:`wait_for_graph` blocks until a set of graph conditions hold (so many publishers or
   subscribers matched, named nodes present) and otherwise raises :class:`MatchTimeout` naming
   what is still missing.
 """
 import time
+import weakref
 
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-from rclpy.signals import SignalHandlerGuardCondition
+# RCLError is what rclpy raises from rcl (rcl_publish failing, ...); it is defined in rclpy's
+# extension module and exported nowhere else.
+from rclpy._rclpy_pybind11 import RCLError
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.service import Service
+from rclpy.subscription import Subscription
+from rclpy.timer import Timer
 
 # The longest a wait blocks before the loop re-checks the context and its deadlines (s). It costs
 # nothing in the hot path: a wait returns as soon as a message arrives.
@@ -48,145 +56,146 @@ def publish_error(e, node=None):
     return PublishError(f"{who}{' '.join(str(e).split())} (a subscriber or the ROS graph went away)")
 
 
-RCLError = _rclpy.RCLError
+def _fatal(e):
+    """Exceptions that end the run even from a service callback."""
+    return isinstance(e, (PublishError, RCLError, KeyboardInterrupt))
+
+
+class _Catch:
+    """What a Loop's callback wrappers share: whether its executor is dispatching right now, and
+    the first exception a callback raised there."""
+    __slots__ = ("dispatching", "error")
+
+    def __init__(self):
+        self.dispatching = False
+        self.error = None
+
+
+def _guarded(catch, callback, on_error=None):
+    """``callback``, catching what it raises while the executor dispatches it (the Loop raises it
+    after the spin). Outside a spin (a node's own drain, a test calling it) it runs as it is. Once
+    a callback has failed, what the executor still dispatches in that spin is dropped: the run
+    stops there. ``on_error(e)`` handles a non-fatal exception instead (services: log it)."""
+    def call(*args):
+        if not catch.dispatching:
+            return callback(*args)
+        if catch.error is not None:
+            return None
+        catch.dispatching = False          # nested calls (a drain inside a callback) run as they are
+        try:
+            return callback(*args)
+        except BaseException as e:         # noqa: B902 (KeyboardInterrupt too: raised after the spin)
+            if on_error is None or _fatal(e):
+                catch.error = e
+            else:
+                on_error(e)
+            return None
+        finally:
+            catch.dispatching = True
+    call.__wrapped__ = callback            # rclpy reads the callback's signature through this
+    call.lockstep_catch = catch
+    return call
+
+
+def _unanswered_if_none(send_response):
+    """A service's send_response that sends nothing for a request whose callback failed."""
+    def send(response, header):
+        if response is not None:
+            send_response(response, header)
+    send.lockstep_guarded = True
+    return send
+
+
+def _guard(catch, entity, logger):
+    """Wrap the callback of a subscription, timer or service for the Loop sharing ``catch`` (once)."""
+    cb = entity.callback
+    if getattr(cb, "lockstep_catch", None) is catch:
+        return
+    cb = cb.__wrapped__ if hasattr(cb, "lockstep_catch") else cb       # another Loop's before
+    if isinstance(entity, Service):
+        name = entity.srv_name
+        entity.callback = _guarded(catch, cb, lambda e: logger.error(f"service {name}: {type(e).__name__}: {e}"))
+        if not getattr(entity.send_response, "lockstep_guarded", False):
+            entity.send_response = _unanswered_if_none(entity.send_response)
+    else:
+        entity.callback = _guarded(catch, cb)
+
+
+def _guard_node(catch, node):
+    """Wrap every callback of ``node`` now, and those made later in its default callback group as
+    they are made (before the executor hears of them: rclpy adds an entity to its group first)."""
+    logger = node.get_logger()
+    for entity in (*node.subscriptions, *node.timers, *node.services):
+        _guard(catch, entity, logger)
+    group = node.default_callback_group
+    if getattr(group.add_entity, "lockstep_catch", None) is catch:
+        return
+    add = getattr(group.add_entity, "__wrapped__", group.add_entity)
+
+    def add_entity(entity):
+        add(entity)
+        if isinstance(entity, (Subscription, Timer, Service)):
+            _guard(catch, entity, logger)
+    add_entity.__wrapped__, add_entity.lockstep_catch = add, catch
+    group.add_entity = add_entity
 
 
 class Loop:
-    """A minimal single-threaded executor: one wait set over every entity of some nodes.
+    """The nodes' executor: an ``rclpy.experimental.EventsExecutor`` holding every node added.
 
-    Subscription callbacks get each message taken (in arrival order, topic by topic); timers and
-    guard conditions call their callbacks; services (parameters, lifecycle) are answered every
-    ``SERVICE_PERIOD`` s at most. Clients and waitables are not served (the nodes create none).
+    Subscription callbacks get each message taken (raw buffers with ``raw=True``); timers and
+    services (parameters, lifecycle) are served by the same executor; clients and waitables too.
+    Guard conditions are not (EventsExecutor refuses them; no bridge_sim node creates one).
     """
 
-    # Entities are re-listed from the nodes this often (s): nodes may add subscriptions later.
+    # Callbacks are re-checked this often (s): those of entities made outside a node's default
+    # callback group (none in bridge_sim) are wrapped then.
     REFRESH = 0.25
-    # Services are polled (a non-blocking wait of their own) at most this often (s).
-    SERVICE_PERIOD = 0.1
 
     def __init__(self, context, nodes=()):
         self.context = context
-        self.nodes = list(nodes)
-        self._wake = SignalHandlerGuardCondition(context)
-        self._ws = None
-        self._counts = None
-        self._listed = None
-        self._listed_at = 0.0
-        self._svc_ws = None
-        self._svc_count = None
-        self._served_at = 0.0
+        self.nodes = []
+        self._catch = _Catch()
+        self._executor = EventsExecutor(context=context)
+        # Released when the Loop goes (a node's own run() drops it): the executor holds the
+        # entities' handles while it serves them.
+        self._release = weakref.finalize(self, _shutdown, self._executor)
+        self._guarded_at = time.monotonic()
+        for node in nodes:
+            self.add(node)
 
     def add(self, node):
         self.nodes.append(node)
-        self._listed = None
+        _guard_node(self._catch, node)
+        self._executor.add_node(node)
 
     def close(self):
-        try:
-            self._wake.destroy()
-        except Exception:               # context already shut down
-            pass
-
-    def _entities(self):
-        subs, timers, guards, services = [], [], [], []
-        for node in self.nodes:
-            subs.extend(node.subscriptions)
-            timers.extend(node.timers)
-            guards.extend(node.guards)
-            services.extend((s, node) for s in node.services)
-        return subs, timers, guards, services
-
-    def serve(self):
-        """Answer every pending service request of the nodes (parameters, lifecycle) now."""
-        self._served_at = time.monotonic()
-        if self._listed is None:
-            self._listed = self._entities()
-        services = self._listed[3]
-        if not services:
-            return
-        if len(services) != self._svc_count:
-            self._svc_ws = _rclpy.WaitSet(0, 0, 0, 0, len(services), 0, self.context.handle)
-            self._svc_count = len(services)
-        ws = self._svc_ws
-        ws.clear_entities()
-        for s, _ in services:
-            ws.add_service(s.handle)
-        ws.wait(0)
-        ready = ws.get_ready_entities("service")
-        for s, node in services:
-            if s.handle.pointer not in ready:
-                continue
-            while True:
-                got = s.handle.service_take_request(s.srv_type.Request)
-                if got is None or got[1] is None:
-                    break
-                request, header = got
-                try:
-                    response = s.callback(request, s.srv_type.Response())
-                except (PublishError, RCLError, KeyboardInterrupt):
-                    raise
-                except Exception as e:       # a service must not stop the node: log, answer nothing
-                    node.get_logger().error(f"service {s.srv_name}: {type(e).__name__}: {e}")
-                    continue
-                s.send_response(response, header)
+        """Stop serving the nodes (they can be destroyed after, or added to another Loop)."""
+        self._release()
 
     def spin_once(self, timeout):
-        """Wait up to ``timeout`` s for work, then do all of it. Returns False if the context is down."""
-        now = time.monotonic()
-        if self._listed is None or now - self._listed_at > self.REFRESH:
+        """Wait up to ``timeout`` s for work and do it (one ready entity: the messages a
+        subscription has, a timer, a service's requests). Returns False if the context is down."""
+        if time.monotonic() - self._guarded_at > self.REFRESH:
             if not self.context.ok():
                 return False
-            self._listed, self._listed_at = self._entities(), now
-        subs, timers, guards, _ = self._listed
-        counts = (len(subs), len(guards) + 1, len(timers))
-        if counts != self._counts:
-            self._ws = _rclpy.WaitSet(counts[0], counts[1], counts[2], 0, 0, 0, self.context.handle)
-            self._counts = counts
-        ws = self._ws
-        ws.clear_entities()
-        for s in subs:
-            ws.add_subscription(s.handle)
-        for g in guards:
-            ws.add_guard_condition(g.handle)
-        ws.add_guard_condition(self._wake.handle)
-        for t in timers:
-            ws.add_timer(t.handle)
-        ws.wait(max(0, int(timeout * 1e9)))
-        subs_ready = ws.get_ready_entities("subscription")
-        # The context can only have gone down with the signal guard fired or a timeout (and it is
-        # re-checked at every refresh anyway).
-        if not subs_ready and not self.context.ok():
-            return False
+            for node in self.nodes:
+                _guard_node(self._catch, node)
+            self._guarded_at = time.monotonic()
+        catch = self._catch
+        catch.dispatching = True
         try:
-            self._work(ws, subs, subs_ready, timers, guards)
-        except RCLError as e:
-            if "publish" not in str(e).lower():
-                raise
-            raise publish_error(e) from None
-        if time.monotonic() - self._served_at > self.SERVICE_PERIOD:
-            self.serve()
+            self._executor.spin_once(timeout_sec=timeout)
+        except ExternalShutdownException:
+            return False
+        except RCLError as e:              # from a callback not wrapped yet (the executor logged it)
+            raise _translated(e) from None
+        finally:
+            catch.dispatching = False
+        if catch.error is not None:
+            e, catch.error = catch.error, None
+            raise _translated(e)
         return True
-
-    @staticmethod
-    def _work(ws, subs, subs_ready, timers, guards):
-        if timers:
-            ready = ws.get_ready_entities("timer")
-            for t in timers:
-                if t.handle.pointer in ready and t.handle.is_timer_ready():
-                    t.handle.call_timer()
-                    t.callback()
-        if guards:
-            ready = ws.get_ready_entities("guard_condition")
-            for g in guards:
-                if g.handle.pointer in ready and g.callback is not None:
-                    g.callback()
-        for s in subs:
-            if s.handle.pointer in subs_ready:
-                take, cb, mtype, raw = s.handle.take_message, s.callback, s.msg_type, s.raw
-                while True:
-                    got = take(mtype, raw)
-                    if got is None:
-                        break
-                    cb(got[0])
 
     def spin_until(self, done, timeout=None, tick=None):
         """Spin until ``done()`` is true. ``tick()`` runs after every wake-up (deadline checks);
@@ -201,6 +210,20 @@ class Loop:
             if tick is not None:
                 tick()
         return True
+
+
+def _shutdown(executor):
+    try:
+        executor.shutdown(timeout_sec=5.0)
+    except Exception:                      # the context is already down
+        pass
+
+
+def _translated(e):
+    """A failed publish as PublishError; any other exception as it was."""
+    if isinstance(e, RCLError) and "publish" in str(e).lower():
+        return publish_error(e)
+    return e
 
 
 # ---------------------------------------------------------------- hot-path helpers
