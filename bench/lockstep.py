@@ -17,9 +17,10 @@ discovery excluded); the bridge_sim figures are those its bridge node logs. "phy
 same components called in one process without any messages: the ceiling for any transport.
 
 Before and after issue 8 in the same run: lockstep.Loop now runs on rclpy.experimental.
-EventsExecutor ("after"); the wait-set loop it replaced lives on in bench/waitset_loop.py only, and
-the rows marked "before" run the same node code on it (the nodes' processes started here with that
-loop, the composed run with it patched in).
+EventsExecutor; the wait-set loop it replaced lives on in bench/waitset_loop.py only. The rows
+marked "before" run the same node code on that loop: node processes started by this script (the
+"after" rows beside them are started the same way, on lockstep.Loop), and the composed run with
+it patched in. The last lines give each after row against its before row.
 "raw lockstep messages" rows exchange the exact raw CDR buffers the nodes send, with no physics
 and no node code, driven four ways: the wait-set loop (before), lockstep.Loop (after),
 rclpy.executors.SingleThreadedExecutor and a bare rclpy.experimental.EventsExecutor (only the
@@ -263,7 +264,8 @@ def executor_loop(role, driver, wheel_counts, steps, index=0):
     the nodes send: WheelKinematics of every wheel out, one WheelContactForces per vehicle back, on
     the lockstep QoS), with no physics, driven by ``driver``: the wait-set loop of before
     (bench/waitset_loop.py), lockstep.Loop, rclpy.executors.SingleThreadedExecutor, or a bare
-    rclpy.experimental.EventsExecutor, each through spin_once. Only the driver differs between the rows."""
+    rclpy.experimental.EventsExecutor; the two loops through spin_until (as the nodes drive them),
+    the executors through spin_once. Only the driver differs between the rows."""
     import struct
 
     import rclpy
@@ -299,9 +301,9 @@ def executor_loop(role, driver, wheel_counts, steps, index=0):
             send(out.fill(n, force, 0))
         sub = node.create_subscription(WheelKinematics, topics.WHEEL_KINEMATICS, on_msg, q, raw=True)
     send = lockstep.raw_publisher_fn(pub)
-    if driver in ("waitset", "loop"):
+    if driver in ("waitset", "loop"):       # as the nodes use it: spin_until the step is answered
         loop = _loop(driver, ctx, node)
-        spin = lambda: loop.spin_once(5.0)  # noqa: E731
+        spin = None
     else:
         if driver == "single":
             from rclpy.executors import SingleThreadedExecutor as Executor
@@ -316,8 +318,11 @@ def executor_loop(role, driver, wheel_counts, steps, index=0):
             state["got"] = 0
             send(kin.fill(n, zeros, zeros, zeros, zeros))
             deadline = time.monotonic() + 60
+            if spin is None:
+                loop.spin_until(lambda: state["got"] >= V, timeout=60)
             while state["got"] < V:
-                spin()
+                if spin is not None:
+                    spin()
                 if time.monotonic() > deadline:
                     print(f"EXEC_STUCK bridge at step {n}", file=sys.stderr, flush=True)
                     sys.exit(1)
@@ -326,6 +331,8 @@ def executor_loop(role, driver, wheel_counts, steps, index=0):
     else:
         while pub.get_subscription_count() < 1:      # a volatile writer reaches only readers it has matched
             time.sleep(0.05)
+        if spin is None:
+            loop.spin_until(lambda: state["n"] >= steps - 1)
         while state["n"] < steps - 1:
             spin()
         print(f"EXEC_VEHICLE {1e6 * (time.process_time() - state['c0']) / steps}", flush=True)

@@ -15,8 +15,8 @@ from rclpy.signals import SignalHandlerGuardCondition
 from bridge_sim.ros import lockstep
 
 
-class WaitSetLoop(lockstep.Loop):
-    """The "before" loop: one wait set over every entity of some nodes (spin_until is Loop's).
+class WaitSetLoop:
+    """The "before" loop: one wait set over every entity of some nodes.
 
     Subscription callbacks get each message taken (in arrival order, topic by topic); timers and
     guard conditions call their callbacks; services (parameters, lifecycle) are answered every
@@ -151,3 +151,17 @@ class WaitSetLoop(lockstep.Loop):
                     if got is None:
                         break
                     cb(got[0])
+
+    def spin_until(self, done, timeout=None, tick=None):
+        """Spin until ``done()`` is true. ``tick()`` runs after every wake-up (deadline checks);
+        ``timeout`` (s) bounds the whole wait. Returns True if ``done()``, False on timeout or shutdown."""
+        end = None if timeout is None else time.monotonic() + timeout
+        while not done():
+            left = lockstep.SLICE if end is None else min(lockstep.SLICE, end - time.monotonic())
+            if left <= 0:
+                return False
+            if not self.spin_once(left):
+                return False
+            if tick is not None:
+                tick()
+        return True

@@ -60,18 +60,18 @@ def run_composed(scenario_path, speed, ic_name, out_dir, timeout=600.0, domain_i
             t_begin, c_begin = time.monotonic(), time.process_time()
             bridge.begin()
             ticks = [n.tick for n in [bridge, *vehicles]]
-            end = time.monotonic() + timeout
 
             def done():
                 return bridge.done and all(v.done for v in vehicles) and (collector is None or collector.complete()
                                                                          or bridge.error is not None)
-            while not done():
-                if time.monotonic() > end:
-                    raise RosRunError(f"the composed node system did not finish within {timeout:g} s")
-                if not loop.spin_once(lockstep.SLICE):
-                    raise RosRunError("shut down")
+
+            def tick():
                 for t in ticks:
                     t()
+            if not loop.spin_until(done, timeout=timeout, tick=tick):
+                if not ctx.ok():
+                    raise RosRunError("shut down")
+                raise RosRunError(f"the composed node system did not finish within {timeout:g} s")
             lockstep_time = (bridge.step, time.monotonic() - t_begin)
             cpu = 1e6 * (time.process_time() - c_begin) / max(bridge.step, 1)
             # Others (monitor, recorder) may still have messages queued: serve them a little.

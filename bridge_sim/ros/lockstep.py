@@ -25,6 +25,7 @@ as its "before" rows.
   subscribers matched, named nodes present) and otherwise raises :class:`MatchTimeout` naming
   what is still missing.
 """
+import functools
 import time
 import weakref
 
@@ -35,11 +36,15 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.service import Service
 from rclpy.subscription import Subscription
+from rclpy.task import Future
 from rclpy.timer import Timer
 
 # The longest a wait blocks before the loop re-checks the context and its deadlines (s). It costs
 # nothing in the hot path: a wait returns as soon as a message arrives.
 SLICE = 0.2
+# While callbacks run one after another, spin_until's tick() runs at most this often (s): the
+# ticks are deadline checks, and a composed run has one per node.
+TICK = 0.01
 
 
 class MatchTimeout(RuntimeError):
@@ -62,13 +67,47 @@ def _fatal(e):
 
 
 class _Catch:
-    """What a Loop's callback wrappers share: whether its executor is dispatching right now, and
-    the first exception a callback raised there."""
-    __slots__ = ("dispatching", "error")
+    """What a Loop's callback wrappers share with it during a spin: the future that ends the spin,
+    what to check after every callback (``until``, ``tick``), and the first exception raised."""
+    __slots__ = ("dispatching", "error", "future", "until", "tick", "ticked", "executor", "posted")
 
     def __init__(self):
         self.dispatching = False
         self.error = None
+        self.future = self.until = self.tick = self.executor = None
+        self.ticked = 0.0
+        self.posted = False
+
+    def stop(self):
+        if self.future is not None and not self.future.done():
+            self.future.set_result(None)
+
+    def fail(self, e):
+        if self.error is None:
+            self.error = e
+        self.stop()
+
+    def after(self):
+        """After each callback: tick (every ``TICK`` s at most), and end the spin once ``until()``
+        holds; without ``until`` (spin_once), end it once what was queued when the first callback
+        ran is done."""
+        try:
+            if self.tick is not None and time.monotonic() - self.ticked > TICK:
+                self.ticked = time.monotonic()
+                self.tick()
+            if self.until is not None:
+                if self.until():
+                    self.stop()
+            elif not self.posted:
+                self.posted = True
+                self.executor.create_task(functools.partial(_complete, self.future))
+        except BaseException as e:         # noqa: B902
+            self.fail(e)
+
+
+def _complete(future):
+    if not future.done():
+        future.set_result(None)
 
 
 def _guarded(catch, callback, on_error=None):
@@ -83,15 +122,18 @@ def _guarded(catch, callback, on_error=None):
             return None
         catch.dispatching = False          # nested calls (a drain inside a callback) run as they are
         try:
-            return callback(*args)
+            result = callback(*args)
         except BaseException as e:         # noqa: B902 (KeyboardInterrupt too: raised after the spin)
             if on_error is None or _fatal(e):
-                catch.error = e
+                catch.fail(e)
             else:
                 on_error(e)
-            return None
+            result = None
+        else:
+            catch.after()
         finally:
             catch.dispatching = True
+        return result
     call.__wrapped__ = callback            # rclpy reads the callback's signature through this
     call.lockstep_catch = catch
     return call
@@ -174,8 +216,27 @@ class Loop:
         self._release()
 
     def spin_once(self, timeout):
-        """Wait up to ``timeout`` s for work and do it (one ready entity: the messages a
-        subscription has, a timer, a service's requests). Returns False if the context is down."""
+        """Wait up to ``timeout`` s for work, then do all of it (what is queued once the first
+        callback has run). Returns False if the context is down."""
+        return self._spin(timeout)
+
+    def spin_until(self, done, timeout=None, tick=None):
+        """Spin until ``done()`` is true. ``tick()`` runs every ``TICK`` s while callbacks run and
+        after every ``SLICE`` s without any (deadline checks); ``timeout`` (s) bounds the whole wait. Returns True if
+        ``done()``, False on timeout or shutdown. The executor dispatches callback after callback
+        in between, without coming back here."""
+        end = None if timeout is None else time.monotonic() + timeout
+        while not done():
+            left = SLICE if end is None else min(SLICE, end - time.monotonic())
+            if left <= 0:
+                return False
+            if not self._spin(left, done, tick):
+                return False
+            if tick is not None:
+                tick()
+        return True
+
+    def _spin(self, timeout, until=None, tick=None):
         if time.monotonic() - self._guarded_at > self.REFRESH:
             if not self.context.ok():
                 return False
@@ -183,32 +244,20 @@ class Loop:
                 _guard_node(self._catch, node)
             self._guarded_at = time.monotonic()
         catch = self._catch
+        catch.future, catch.until, catch.tick, catch.executor, catch.posted = Future(), until, tick, self._executor, False
         catch.dispatching = True
         try:
-            self._executor.spin_once(timeout_sec=timeout)
+            self._executor.spin_until_future_complete(catch.future, timeout_sec=timeout)
         except ExternalShutdownException:
             return False
         except RCLError as e:              # from a callback not wrapped yet (the executor logged it)
             raise _translated(e) from None
         finally:
             catch.dispatching = False
+            catch.future = catch.until = catch.tick = catch.executor = None
         if catch.error is not None:
             e, catch.error = catch.error, None
             raise _translated(e)
-        return True
-
-    def spin_until(self, done, timeout=None, tick=None):
-        """Spin until ``done()`` is true. ``tick()`` runs after every wake-up (deadline checks);
-        ``timeout`` (s) bounds the whole wait. Returns True if ``done()``, False on timeout or shutdown."""
-        end = None if timeout is None else time.monotonic() + timeout
-        while not done():
-            left = SLICE if end is None else min(SLICE, end - time.monotonic())
-            if left <= 0:
-                return False
-            if not self.spin_once(left):
-                return False
-            if tick is not None:
-                tick()
         return True
 
 
