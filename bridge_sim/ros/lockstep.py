@@ -79,8 +79,8 @@ class _Catch:
         self.posted = False
 
     def stop(self):
-        if self.future is not None and not self.future.done():
-            self.future.set_result(None)
+        if self.future is not None:
+            _complete(self.future)
 
     def fail(self, e):
         if self.error is None:
@@ -106,6 +106,7 @@ class _Catch:
 
 
 def _complete(future):
+    """End the spin waiting on ``future`` (a stale one, of a spin already over, is harmless)."""
     if not future.done():
         future.set_result(None)
 
