@@ -295,13 +295,17 @@ class Profile:
     cross: np.ndarray              # (4, n)
     description: str = ""
 
+    @functools.cached_property
+    def grid(self):
+        """The interleaved grid (n, 8): per node the mean profile's r, r', r'', r''', then the cross-level's."""
+        return np.ascontiguousarray(np.concatenate([self.mean, self.cross]).T)
+
     def rail(self, x, side):
         """(r, r', r'') of the rail at x (any shape) on side −1 (near), 0 (centre) or +1 (far)."""
         x = np.asarray(x, float)
-        G = np.ascontiguousarray(np.stack([self.mean, self.cross]))
         out = np.empty((3, x.size))
         sides = np.ascontiguousarray(np.broadcast_to(np.asarray(side, float), x.shape).ravel())
-        _profile_at(np.ascontiguousarray(x.ravel()), sides, self.x0, self.h, G, out)
+        _profile_at(np.ascontiguousarray(x.ravel()), sides, self.x0, self.h, self.grid, out)
         return tuple(o.reshape(x.shape) for o in out)
 
 
@@ -433,60 +437,71 @@ def _realise(spec, span, seed):
 
 
 # ---------------------------------------------------------------- under the wheels, every step
+# A grid is interleaved, (n, 8): node j holds the mean profile's r, r', r'', r''' and then the
+# cross-level's (one cache line), so the interpolation under a wheel reads nodes j and j+1 only.
 @njit(cache=True)
-def _hermite(q, dq, j, t, h):
-    """Cubic Hermite between nodes j, j+1 from values q and slopes dq."""
+def _rail_at(G, x, side, x0, h):
+    """(r, r', r'') at x of the rail m + side c/2 from the interleaved grid G (n, 8) of nodes x0 + j h:
+    each row by cubic Hermite interpolation between nodes j and j+1 from its values and the next
+    row's (its derivative); zero off the grid."""
+    u = (x - x0) / h
+    j = int(math.floor(u))
+    if j < 0 or j >= G.shape[0] - 1:
+        return 0.0, 0.0, 0.0
+    t = u - j
     t2 = t * t
     t3 = t2 * t
-    return ((2 * t3 - 3 * t2 + 1) * q[j] + (t3 - 2 * t2 + t) * h * dq[j]
-            + (-2 * t3 + 3 * t2) * q[j + 1] + (t3 - t2) * h * dq[j + 1])
+    a0, a1 = 2 * t3 - 3 * t2 + 1, (t3 - 2 * t2 + t) * h
+    a2, a3 = -2 * t3 + 3 * t2, (t3 - t2) * h
+    g, g1 = G[j], G[j + 1]
+    half = 0.5 * side
+    r = (a0 * g[0] + a1 * g[1] + a2 * g1[0] + a3 * g1[1]) + half * (a0 * g[4] + a1 * g[5] + a2 * g1[4] + a3 * g1[5])
+    r1 = (a0 * g[1] + a1 * g[2] + a2 * g1[1] + a3 * g1[2]) + half * (a0 * g[5] + a1 * g[6] + a2 * g1[5] + a3 * g1[6])
+    r2 = (a0 * g[2] + a1 * g[3] + a2 * g1[2] + a3 * g1[3]) + half * (a0 * g[6] + a1 * g[7] + a2 * g1[6] + a3 * g1[7])
+    return r, r1, r2
 
 
 @njit(cache=True)
 def _profile_at(x, side, x0, h, G, out):
-    """(r, r', r'') at points x of the rail m + side c/2; G (2, 4, n): mean and cross rows; 0 off the grid."""
-    n = G.shape[2]
+    """(r, r', r'') at points x of the rail m + side c/2, out (3, n_x); G (n, 8) interleaved."""
     for i in range(x.size):
-        u = (x[i] - x0) / h
-        j = int(math.floor(u))
-        if j < 0 or j >= n - 1:
-            out[0, i] = 0.0
-            out[1, i] = 0.0
-            out[2, i] = 0.0
-            continue
-        t = u - j
-        for d in range(3):
-            out[d, i] = (_hermite(G[0, d], G[0, d + 1], j, t, h)
-                         + 0.5 * side[i] * _hermite(G[1, d], G[1, d + 1], j, t, h))
+        out[0, i], out[1, i], out[2, i] = _rail_at(G, x[i], side[i], x0, h)
 
 
 @njit(cache=True)
-def _rails_at(x_start, direction, speeds, t, pidx, side, x0, h, G, r, rd, rdd):
-    """r, ṙ = d v r', r̈ = v² r'' under every wheel at time t, each case at its own speed; the wheel x
-    is the one of contact._positions. pidx (S, n_w): profile of each case's wheel (−1: none)."""
+def _rails_block(x_start, direction, speeds, n0, dt, pidx, side, x0, h, G, out):
+    """r, ṙ = d v r', r̈ = v² r'' under every wheel at the steps n0, n0 + 1, ... of out (B, 3, S, n_w),
+    each case at its own speed; the wheel x at step n is the one of contact._positions at t = n dt.
+    pidx (S, n_w): profile of each case's wheel (−1: none); G (P, n, 8): the interleaved grids.
+    Wheel by wheel, step by step: a wheel's few grid nodes stay in cache over the block."""
     S, nw = pidx.shape
-    x = np.empty(1)
-    sd = np.empty(1)
-    out = np.empty((3, 1))
     for s in range(S):
         v = speeds[s]
         for i in range(nw):
             p = pidx[s, i]
             if p < 0:
-                r[s, i] = 0.0
-                rd[s, i] = 0.0
-                rdd[s, i] = 0.0
+                out[:, :, s, i] = 0.0
                 continue
-            x[0] = x_start[i] + direction[i] * (v * t)
-            sd[0] = side[i]
-            _profile_at(x, sd, x0[p], h[p], G[p], out)
-            r[s, i] = out[0, 0]
-            rd[s, i] = direction[i] * v * out[1, 0]
-            rdd[s, i] = v * v * out[2, 0]
+            Gp, dv, vv = G[p], direction[i] * v, v * v
+            for k in range(out.shape[0]):
+                r, r1, r2 = _rail_at(Gp, x_start[i] + direction[i] * (v * ((n0 + k) * dt)), side[i], x0[p], h[p])
+                out[k, 0, s, i] = r
+                out[k, 1, s, i] = dv * r1
+                out[k, 2, s, i] = vv * r2
+
+
+BLOCK_VALUES = 1 << 18          # r, ṙ, r̈ values computed ahead in one block (2 MB); at most BLOCK_STEPS steps
+BLOCK_STEPS = 256
 
 
 class WheelRails:
-    """The rail profile under every wheel of a batch of S cases: r, ṙ, r̈ (S, n_w) at step n."""
+    """The rail profile under every wheel of a batch of S cases: r, ṙ, r̈ (S, n_w) at step n.
+
+    The wheels move at constant speed, so where they are at every step is known ahead: the values
+    are computed for a block of steps at once (one compiled pass over the grids, read in order) and
+    handed out step by step. A step's values depend on its own t = n dt only, never on the block,
+    so the in-process loop, the ROS bridge node and the composed run, which all call ``at``, get
+    the same numbers."""
 
     def __init__(self, profiles, pidx, side, layout, speeds, descriptions):
         self.profiles = profiles
@@ -494,29 +509,29 @@ class WheelRails:
         self.side = np.ascontiguousarray(side, float)
         self.layout, self.speeds = layout, np.ascontiguousarray(speeds, float)
         self.descriptions = descriptions           # per case: one line per irregular track
-        n = max(p.mean.shape[1] for p in profiles)
+        n = max(p.grid.shape[0] for p in profiles)
         # one array for all; past its own points a profile reads zeros (its window has ended: level rail)
-        self._G = np.zeros((len(profiles), 2, 4, n))
+        self._G = np.zeros((len(profiles), n, 8))
         for k, p in enumerate(profiles):
-            self._G[k, 0, :, :p.mean.shape[1]] = p.mean
-            self._G[k, 1, :, :p.cross.shape[1]] = p.cross
+            self._G[k, :p.grid.shape[0]] = p.grid
         self._x0 = np.array([p.x0 for p in profiles])
         self._h = np.array([p.h for p in profiles])
         self._x_start = np.ascontiguousarray(layout.x_start, float)
         self._direction = np.ascontiguousarray(layout.direction, float)
-        self._cache = None
+        self._block = None                         # (first step, dt, values (B, 3, S, n_w))
         self.at(0, 0.0)                            # compile / load the kernel now, not in the first step
-        self._cache = None
+        self._block = None
 
     def at(self, n, dt):
-        """(r, ṙ, r̈) under every wheel at step n, each (S, n_w) (computed once per step)."""
-        if self._cache is None or self._cache[0] != n:
+        """(r, ṙ, r̈) under every wheel at step n, (3, S, n_w), from the block of steps holding n."""
+        b = self._block
+        if b is None or b[1] != dt or not 0 <= n - b[0] < b[2].shape[0]:
             S, nw = self.pidx.shape
-            out = np.empty((3, S, nw))
-            _rails_at(self._x_start, self._direction, self.speeds, n * dt, self.pidx, self.side, self._x0, self._h,
-                      self._G, out[0], out[1], out[2])
-            self._cache = (n, out)
-        return self._cache[1]
+            out = np.empty((max(1, min(BLOCK_STEPS, BLOCK_VALUES // max(1, 3 * S * nw))), 3, S, nw))
+            _rails_block(self._x_start, self._direction, self.speeds, n, dt, self.pidx, self.side, self._x0,
+                         self._h, self._G, out)
+            self._block = b = (n, dt, out)
+        return b[2][n - b[0]]
 
     def copy(self):
         """An independent copy (a component drops finished cases from its own)."""
@@ -532,7 +547,8 @@ class WheelRails:
         self.pidx = np.ascontiguousarray(self.pidx[mask])
         self.speeds = np.ascontiguousarray(self.speeds[mask])
         self.descriptions = [d for d, k in zip(self.descriptions, mask) if k]
-        self._cache = None
+        if self._block is not None:
+            self._block = self._block[:2] + (np.ascontiguousarray(self._block[2][:, :, mask]),)
 
 
 def wheel_sides(scenario, layout):

@@ -13,6 +13,7 @@ track profile, so a batch holds realisations of one model (montecarlo.apply), ea
 import collections
 import ctypes
 import os
+import pickle
 import signal
 import threading
 from concurrent.futures import ProcessPoolExecutor
@@ -73,7 +74,7 @@ class _Pools:
 
 
 BATCH_SIZE = 16      # cases per integration; see plan()
-REALISATION_BATCH = 64   # with realisations: cases of one speed share a batch (64 run ~1.3x faster per case-step than 16)
+REALISATION_BATCH = 128  # with realisations: cases of one speed share a batch (64 ran ~1.3x faster per case-step than 16, 128 5-10 % faster than 64)
 
 
 def plan(scenario, batch_size=None, model=None, realisations=None):
@@ -120,7 +121,8 @@ def run_batch(scenario_path, cases, overrides=None, history_dir=None, history_fo
     speeds = [scenario.speeds[c[1]] for c in cases]
     labels = [scenario.speed_labels[c[1]] for c in cases]
     ics = [scenario.initial_conditions[c[0]] for c in cases]
-    results = analysis.simulate(scenario, speeds, labels, ics, **({"seeds": seeds} if seeds else {}))
+    results = analysis.simulate(scenario, speeds, labels, ics, model=_model(scenario),
+                                **({"seeds": seeds} if seeds else {}))
     out = []
     for key, r in zip(cases, results):
         if history_dir is not None:
@@ -128,6 +130,22 @@ def run_batch(scenario_path, cases, overrides=None, history_dir=None, history_fo
         r.history = {}                      # written by the worker; do not ship it back
         out.append((tuple(key), r))
     return out
+
+
+_MODELS = collections.OrderedDict()     # this worker's bridge models, by what builds them: batches reuse them
+_KEEP_MODELS = 4
+
+
+def _model(scenario):
+    """The BridgeModel of the scenario's bridge, condensation and damping, built once per worker
+    process (building it costs about as much as a few hundred steps, paid by every batch before)."""
+    from .bridge import BridgeModel
+    key = pickle.dumps((scenario.bridge, scenario.solver.condense, scenario.damping))
+    if key not in _MODELS:
+        _MODELS[key] = BridgeModel(scenario.bridge, condense=scenario.solver.condense, damping=scenario.damping)
+        while len(_MODELS) > _KEEP_MODELS:
+            _MODELS.popitem(last=False)
+    return _MODELS[key]
 
 
 def apply_overrides(scenario, overrides):
