@@ -2,7 +2,10 @@
 × 200 realisations (12,200 cases, about 10^8 case-steps), run through `montecarlo.run` on the local
 process pool and on a `distributed.LocalCluster` of 2 workers, beside the deterministic engine's
 case-steps/s measured in the same run (the 61 speeds as one batch, no irregularity). Also checks that
-both runs gave the same samples, bitwise. Not a test: figures are printed, never asserted.
+both runs gave the same samples, bitwise. Wall and CPU times are printed (CPU: the workers' own, so a
+loaded machine still shows what the cores did), and, for a slice (--realisations N < 200), the time of
+the whole scale case projected from its case-steps at the slice's rates. Not a test: figures are
+printed, never asserted.
 
     .venv/bin/python bench/probabilistic.py [--realisations 200] [--workers 2] [--skip-dask] [--out DIR]
 
@@ -12,6 +15,7 @@ import argparse
 import dataclasses
 import os
 import pickle
+import resource
 import time
 from pathlib import Path
 
@@ -48,25 +52,49 @@ def deterministic_rate(path):
     sc = dataclasses.replace(sc, tracks=[dataclasses.replace(t, irregularity=None) if hasattr(t, "irregularity") else t
                                          for t in sc.tracks])
     sc.outputs.history = False
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     res = analysis.simulate(sc, sc.speeds, sc.speed_labels, sc.initial_conditions[0])
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     steps = sum(r.n_steps for r in res)
-    return steps / wall, wall, steps
+    return steps / wall, wall, steps, cpu
 
 
-def probabilistic_run(sc, path, msel, jsel, **kw):
+def children_cpu():
+    """CPU seconds of this process's finished (reaped) children: the local pool's workers."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def cluster_cpu(address):
+    """CPU seconds the Dask workers have used so far (their own processes)."""
+    from distributed import Client
+    with Client(address) as client:
+        return sum(client.run(time.process_time).values())
+
+
+def probabilistic_run(sc, path, msel, jsel, scheduler=None, **kw):
+    """(entries, used, wall, case-steps, CPU s of the workers and this process)."""
+    c0 = time.process_time() + (cluster_cpu(scheduler) if scheduler else children_cpu())
     t0 = time.perf_counter()
-    entries, used = montecarlo.run(sc, str(path), msel, jsel, progress=False, **kw)
+    entries, used = montecarlo.run(sc, str(path), msel, jsel, progress=False, scheduler=scheduler, **kw)
     wall = time.perf_counter() - t0
+    cpu = time.process_time() + (cluster_cpu(scheduler) if scheduler else children_cpu()) - c0
     steps = sum(e["result"].n_steps for e in entries if "result" in e)
-    return entries, used, wall, steps
+    return entries, used, wall, steps, cpu
+
+
+def full_case_steps(entries, count):
+    """Case-steps of every speed x initial condition at `count` realisations (a case's step count
+    depends on its speed only, not on its realisation)."""
+    per_case = {(e["realisation"][0], e["ic"], e["speed"]): e["result"].n_steps for e in entries if "result" in e}
+    return count * sum(per_case.values())
 
 
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--scenario", default=str(SCENARIO))
-    p.add_argument("--realisations", type=int, help="override realisations.count (default: the scenario's)")
+    p.add_argument("--realisations", type=int, help="override realisations.count (default: the scenario's); "
+                   "fewer than the scenario's: a slice, from which the whole is projected")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--batch", type=int, help="cases per integration batch (default: the sweep's)")
     p.add_argument("--skip-dask", action="store_true")
@@ -79,6 +107,7 @@ def main():
         path = with_speeds(path, [v.strip() for v in args.speeds.split(",")], args.out)
     sc = load_scenario(path)
     spec = sc.realisations
+    full_count = spec.count
     if args.realisations:
         spec.count = args.realisations
     spec.tolerance, spec.round = None, spec.count            # every realisation, one round: the scale asked
@@ -89,14 +118,16 @@ def main():
           f"{spec.count} realisations x {len(spec.models)} model(s) = {n_cases} cases; cores: {os.cpu_count()}; "
           f"load average before: {os.getloadavg()[0]:.2f}")
     deterministic_rate(path)                                  # warm-up: numba caches, imports
-    det_rate, det_wall, det_steps = deterministic_rate(path)
+    det_rate, det_wall, det_steps, det_cpu = deterministic_rate(path)
     print(f"deterministic engine, {len(sc.speeds)} speeds in one batch, one process: {det_steps} case-steps in "
-          f"{det_wall:.1f} s = {det_rate:,.0f} case-steps/s")
+          f"{det_wall:.1f} s = {det_rate:,.0f} case-steps/s (CPU {det_cpu:.1f} s: {det_steps / det_cpu:,.0f} "
+          "case-steps per CPU-second)")
 
     rows = []
-    entries, used, wall, steps = probabilistic_run(sc, path, msel, jsel, workers=args.workers, batch_size=args.batch)
-    rows.append((f"local process pool, {args.workers} workers", wall, steps, len(entries)))
-    print(f"local run: {len(entries)} cases, {steps} case-steps in {wall:.1f} s", flush=True)
+    entries, used, wall, steps, cpu = probabilistic_run(sc, path, msel, jsel, workers=args.workers,
+                                                        batch_size=args.batch)
+    rows.append((f"local process pool, {args.workers} workers", wall, steps, len(entries), cpu))
+    print(f"local run: {len(entries)} cases, {steps} case-steps in {wall:.1f} s (CPU {cpu:.1f} s)", flush=True)
     local = montecarlo.gather(sc, entries)
     if args.out:
         out = Path(args.out)
@@ -114,18 +145,28 @@ def main():
     if not args.skip_dask:
         from distributed import LocalCluster
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-            d_entries, _, d_wall, d_steps = probabilistic_run(sc, path, msel, jsel, scheduler=cluster.scheduler_address,
-                                                              batch_size=args.batch)
-        rows.append(("distributed.LocalCluster, 2 workers", d_wall, d_steps, len(d_entries)))
+            d_entries, _, d_wall, d_steps, d_cpu = probabilistic_run(sc, path, msel, jsel,
+                                                                     scheduler=cluster.scheduler_address,
+                                                                     batch_size=args.batch)
+        rows.append(("distributed.LocalCluster, 2 workers", d_wall, d_steps, len(d_entries), d_cpu))
         dask = montecarlo.gather(sc, d_entries)
         same = all(np.array_equal(local.member[m], dask.member[m], equal_nan=True)
                    and np.array_equal(local.joint[m], dask.joint[m], equal_nan=True) for m in local.member)
         print(f"local and LocalCluster samples bitwise equal: {same}")
-    print(f"\n{'run':42s} {'cases':>6s} {'case-steps':>12s} {'wall [s]':>9s} {'case-steps/s':>13s} {'x 1-core engine':>15s}")
-    for label, wall, steps, n in rows:
-        print(f"{label:42s} {n:6d} {steps:12d} {wall:9.1f} {steps / wall:13,.0f} {steps / wall / det_rate:15.2f}")
+    print(f"\n{'run':42s} {'cases':>6s} {'case-steps':>12s} {'wall [s]':>9s} {'case-steps/s':>13s} {'x 1-core engine':>15s} "
+          f"{'CPU [s]':>8s} {'case-steps/CPU-s':>16s}")
+    for label, wall, steps, n, cpu in rows:
+        print(f"{label:42s} {n:6d} {steps:12d} {wall:9.1f} {steps / wall:13,.0f} {steps / wall / det_rate:15.2f} "
+              f"{cpu:8.1f} {steps / cpu:16,.0f}")
     print(f"{'deterministic engine, 1 batch, 1 process':42s} {len(sc.speeds):6d} {det_steps:12d} {det_wall:9.1f} "
-          f"{det_rate:13,.0f} {1.0:15.2f}")
+          f"{det_rate:13,.0f} {1.0:15.2f} {det_cpu:8.1f} {det_steps / det_cpu:16,.0f}")
+    if spec.count < full_count:
+        full = full_case_steps(entries, full_count)
+        n_full = n_cases // spec.count * full_count
+        print(f"\nprojected to the whole ({n_full} cases, {full_count} realisations, {full:,} case-steps):")
+        for label, wall, steps, n, cpu in rows:
+            print(f"  {label:42s} at this run's wall rate {full / (steps / wall) / 60:6.1f} min; on {args.workers} "
+                  f"idle cores at its CPU rate {full / (steps / cpu) / args.workers / 60:6.1f} min")
     print(f"load average after: {os.getloadavg()[0]:.2f}")
 
 
