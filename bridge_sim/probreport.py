@@ -117,17 +117,47 @@ def _impact_csv(path, scenario, samples, stats, model, items, limits_pct, units,
     return path
 
 
-def _status(spec, used, m):
+def widest_interval(stats, model, selected):
+    """(width, 'member 15' | 'node 7', speed index) of the widest 95th-percentile interval among the
+    designated members and joints at any speed and initial condition (those the convergence rule
+    checks, montecarlo.converged); width inf where a bound is still out of reach (too few
+    realisations), None if nothing ran."""
+    msel, jsel = selected
+    best = None
+    for (_, k), c in sorted(stats.by_case.items()):
+        if c is None:
+            continue
+        for summary, sel, ids, what in ((c[0], msel, model.member_ids, "member"), (c[1], jsel, model.joint_ids, "node")):
+            for i in sel:
+                if np.isnan(summary["mean"][i]):          # undefined in every realisation: not checked
+                    continue
+                w = summary["p95_hi"][i] - summary["p95_lo"][i]
+                w = np.inf if np.isnan(w) else float(w)
+                if best is None or w > best[0]:
+                    best = (w, f"{what} {ids[i]}", k)
+    return best
+
+
+def _status(spec, used, m, widest=None, speed_text=str):
+    """The count of realisations used and, with a tolerance, whether the 95th percentile converged
+    and how wide its widest interval still is (`widest`: widest_interval)."""
     n, conv = used.get(m, (0, False))
     if spec.tolerance is None:
         return f"{n} realisations (no convergence tolerance asked)"
-    return (f"{n} of at most {spec.count} realisations: the 95th percentile's {spec.confidence:.0%} interval is "
+    text = (f"{n} of at most {spec.count} realisations: the 95th percentile's {spec.confidence:.0%} interval is "
             + (f"narrower than {spec.tolerance:g} points for every designated member and joint at every speed (converged)"
                if conv else f"still {spec.tolerance:g} points wide or wider somewhere (not converged)"))
+    if widest is not None:
+        w, what, k = widest
+        reach = ("has no upper bound yet (too few realisations for it)" if not np.isfinite(w) else
+                 f"is {fmt(w)} points wide")
+        text += f"; the widest, {what} at {speed_text(k)}, {reach}"
+    return text
 
 
-def _impact_md(scenario, samples, stats, used, model, items, msel, limits_pct, units):
+def _impact_md(scenario, samples, stats, used, model, items, selected, limits_pct, units):
     su = units["speed"]
+    msel = selected[0]
     spec = scenario.realisations
     heads = [f"{num(to_unit(v, 'speed', su))} {su}" for v in samples.speeds]
     md = [f"# {scenario.name}", "", "Impact statistics over realisations of the track irregularity.", "",
@@ -137,7 +167,8 @@ def _impact_md(scenario, samples, stats, used, model, items, msel, limits_pct, u
           f"P(> AREMA): fraction of realisations above the member's AREMA limit, Clopper–Pearson interval.", ""]
     for m, name in zip(sorted(stats), samples.models):
         st = stats[m]
-        md += [f"## {name}", "", _status(spec, used, m) + ".", ""]
+        md += [f"## {name}", "", _status(spec, used, m, widest_interval(st, model, selected),
+                                         lambda k: heads[k]) + ".", ""]
         for ic, icn in enumerate(samples.ics):
             md += [f"### initial condition: {icn}", "", "Speed of the largest 95th percentile per kind of member:", ""]
             for kind in kinds_of(model, msel):
@@ -190,8 +221,9 @@ def table7_rows(stats, model, msel, limits_pct, tests):
     return rows
 
 
-def _table7(out_dir, scenario, samples, stats, used, model, msel, limits_pct, tests, units):
+def _table7(out_dir, scenario, samples, stats, used, model, selected, limits_pct, tests, units):
     su = units["speed"]
+    msel = selected[0]
     spec = scenario.realisations
     md = ["# Table 7, probabilistic. Impact percentages over track-irregularity realisations beside the AREMA limits", "",
           f"{scenario.bridge.name} — {scenario.name}", ""]
@@ -201,7 +233,9 @@ def _table7(out_dir, scenario, samples, stats, used, model, msel, limits_pct, te
                     "p_exceed_arema [-]", "p_exceed_lo [-]", "p_exceed_hi [-]", "test_max_impact [%]", "member",
                     f"speed [{su}]", "initial_condition", "realisations [-]", "p95_main_sign [%]", "main_sign_member"])
         for m, name in zip(sorted(stats), samples.models):
-            md += [f"## {name}", "", _status(spec, used, m) + ".", "",
+            at = lambda k: f"{num(to_unit(samples.speeds[k], 'speed', su))} {su}"     # noqa: E731
+            md += [f"## {name}", "", _status(spec, used, m, widest_interval(stats[m], model, selected),
+                                             at) + ".", "",
                    f"| MEMBER | MEAN IMPACT - PERCENT | 95TH PERCENTILE IMPACT - PERCENT [{spec.confidence:.0%} CI] | "
                    "TOTAL AREMA SPECIFICATION IMPACT - PERCENT | P(IMPACT > AREMA) | MAXIMUM TEST (RECORDED) IMPACT - PERCENT "
                    "| WHERE | n | 95TH PERCENTILE, MAIN SIGN ONLY |", "|---|---|---|---|---|---|---|---|---|"]
@@ -328,9 +362,9 @@ def write(scenario, entries, used, out_dir, field_tests=None):
     written.append(_samples_npz(out_dir / "samples.npz", samples, scenario))
     written.append(_impact_csv(out_dir / "probabilistic_impact.csv", scenario, samples, stats, model, items, limits_pct,
                                units, spec.confidence))
-    results.write_text(out_dir / "probabilistic_impact.md", _impact_md(scenario, samples, stats, used, model, items, msel,
-                                                                limits_pct, units))
-    _table7(out_dir, scenario, samples, stats, used, model, msel, limits_pct, tests, units)
+    results.write_text(out_dir / "probabilistic_impact.md", _impact_md(scenario, samples, stats, used, model, items,
+                                                                (msel, jsel), limits_pct, units))
+    _table7(out_dir, scenario, samples, stats, used, model, (msel, jsel), limits_pct, tests, units)
     written += [out_dir / "probabilistic_impact.md", out_dir / "table7_probabilistic.md", out_dir / "table7_probabilistic.csv"]
     written += _plots(plots, scenario, samples, stats, model, msel, limits_pct, units, spec.confidence)
     return written

@@ -136,3 +136,49 @@ def test_convergence_path_uses_the_first_n_realisations():
     assert est.shape == (3, 2)
     assert np.array_equal(est[1], np.quantile(x[:200], 0.95, axis=0))
     assert np.all(hi - lo > 0) and (hi - lo)[2].mean() < (hi - lo)[0].mean()
+
+
+def test_the_report_states_the_widest_95th_percentile_interval_the_convergence_rule_checks():
+    """probreport.widest_interval: the widest interval [x(l), x(u)] over the designated members and
+    joints and every speed, from the order statistics by hand; an item outside the designation is
+    not checked; with fewer than 72 realisations the upper bound is out of reach (inf), and the
+    status line says so."""
+    from types import SimpleNamespace
+
+    from bridge_sim import montecarlo, probreport
+
+    rng = np.random.default_rng(3)
+    K, n_sp = 100, 3
+    member = rng.normal(20.0, 5.0, (K, 1, n_sp, 3)) * np.array([1.0, 2.0, 3.0])   # member 2 the widest, if designated
+    joint = rng.normal(10.0, 1.0, (K, 1, n_sp, 1))
+    samples = montecarlo.Samples(["FRA class 4"], ["none"], [10.0, 20.0, 30.0], ["a", "b", "c"],
+                                 {0: member}, {0: joint}, {0: np.ones((K, 1, n_sp), bool)}, {0: np.arange(K)}, {},
+                                 main={0: member})
+    model = SimpleNamespace(member_ids=["1", "2", "3"], joint_ids=["J"])
+    l, u, _ = pb.order_ranks(K, 0.95)
+
+    def width(x):
+        x = np.sort(x)
+        return x[u - 1] - x[l - 1]
+
+    for selected, want in ((([0, 1], [0]), max((width(member[:, 0, k, i]), (k, i)) for k in range(n_sp) for i in (0, 1))),
+                           (([0, 1, 2], [0]), max((width(member[:, 0, k, i]), (k, i)) for k in range(n_sp) for i in (0, 1, 2)))):
+        st = probreport.Stats(samples, 0, np.full(3, 24.7), 0.95)
+        w, what, k = probreport.widest_interval(st, model, selected)
+        assert w == pytest.approx(want[0], rel=1e-12) and what == f"member {want[1][1] + 1}" and k == want[1][0]
+    spec = montecarlo.RealisationSpec(K, 447, tolerance=0.5, round=50)
+    text = probreport._status(spec, {0: (K, False)}, 0, (w, what, k), lambda k: f"{10 * (k + 1)} mph")
+    assert text.startswith("100 of at most 100 realisations") and "(not converged)" in text
+    assert f"the widest, {what} at {10 * (k + 1)} mph, is {probreport.fmt(w)} points wide" in text
+    few = _first(samples, 60)
+    st = probreport.Stats(few, 0, np.full(3, 24.7), 0.95)
+    assert probreport.widest_interval(st, model, ([0], []))[0] == np.inf
+    assert "has no upper bound yet" in probreport._status(spec, {0: (60, False)}, 0,
+                                                          probreport.widest_interval(st, model, ([0], [])))
+
+
+def _first(samples, K):
+    """The first K realisations of samples."""
+    import dataclasses
+    return dataclasses.replace(samples, member={0: samples.member[0][:K]}, joint={0: samples.joint[0][:K]},
+                               ok={0: samples.ok[0][:K]}, main={0: samples.main[0][:K]})
