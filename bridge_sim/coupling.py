@@ -331,6 +331,14 @@ def _envelope(values, active, rows, mx, mn):
                 mn[r, i] = x
 
 
+@njit(cache=True)
+def _respond_envelope(D, RT, out, active, rows, mx, mn):
+    """out = D @ RT (BridgeModel.response: the same map, the same row-by-row sums) and the running
+    envelopes of it, in one compiled call (it runs every step)."""
+    rowdot_into(D, RT, out)
+    _envelope(out, active, rows, mx, mn)
+
+
 class Recorder:
     """Keeps the running envelopes of every member and joint, and histories of the outputs asked for."""
 
@@ -355,13 +363,19 @@ class Recorder:
         self.env_min = np.full((S, nj + nm), np.inf)
         self.env = {"joint_max": self.env_max[:, :nj], "joint_min": self.env_min[:, :nj],
                     "member_max": self.env_max[:, nj:], "member_min": self.env_min[:, nj:]}
+        self._map = np.ascontiguousarray(model.response_map()[:, :self.n_out])   # BridgeModel.response's columns
+        self._out = np.empty((S, self.n_out))                                   # the responses of the step
+        self._all = np.arange(S)
 
     def record(self, n, t, D, active, body=None, contact=None, rows=None):
         """Record step n of the cases `rows` (default: all), whose DOF states are D."""
-        out = self.model.response(D, self.n_out)
         if rows is None:
-            rows = np.arange(self.S)
-        _envelope(out, active, rows, self.env_max, self.env_min)
+            rows = self._all
+        if not (D.dtype == np.float64 and D.flags.c_contiguous):
+            D = np.ascontiguousarray(D, float)
+        out = self._out[:D.shape[0]]
+        _respond_envelope(D, self._map, out, np.asarray(active, bool), np.asarray(rows, np.int64), self.env_max,
+                          self.env_min)
         if self.history:
             self.t[n] = t
             self.joint[n, rows] = out[:, self.joint_sel]

@@ -16,15 +16,22 @@ from numba import njit
 
 @njit(cache=True)
 def rowdot_into(x, BT, out):
-    """out = x @ BT for states x (S, n), BT (n, m), each row summed over k in ascending order.
+    """out = x @ BT for states x (S, n), BT (n, m), each row on its own and each element summed over
+    k in ascending order, one multiply and one add per term (no FMA, no reassociation).
     BLAS sums in an order that depends on how many rows it is given, so a case would not get the
-    same bits alone and in a batch; this loop gives every row the same bits whatever S is."""
+    same bits alone and in a batch; this loop gives every row the same bits whatever S is. Four
+    terms are added per pass over out[s] (the same order, a quarter of the loads and stores)."""
     S, n = x.shape
     m = BT.shape[1]
+    n4 = n - n % 4
     for s in range(S):
         for j in range(m):
             out[s, j] = 0.0
-        for k in range(n):
+        for k in range(0, n4, 4):
+            x0, x1, x2, x3 = x[s, k], x[s, k + 1], x[s, k + 2], x[s, k + 3]
+            for j in range(m):
+                out[s, j] = (((out[s, j] + x0 * BT[k, j]) + x1 * BT[k + 1, j]) + x2 * BT[k + 2, j]) + x3 * BT[k + 3, j]
+        for k in range(n4, n):
             xk = x[s, k]
             for j in range(m):
                 out[s, j] += xk * BT[k, j]

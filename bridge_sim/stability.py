@@ -27,7 +27,9 @@ and bisecting to the first loss of stability. Nothing is tuned by hand.
   real deck under a wheel is at least as heavy and stiff as the model's point over any step:
   the model is the conservative end. The deck joint taken is the one of largest compliance.
 """
-from dataclasses import dataclass
+import hashlib
+from collections import OrderedDict
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -37,18 +39,15 @@ SAFETY = 0.8          # default dt = SAFETY × the stability limit of the exchan
 # ---------------------------------------------------------------- generic: first loss of stability
 def _first_unstable(radius, dt_lo, dt_hi, n_scan=64, iterations=60, tol=1e-9):
     """Largest dt in [dt_lo, dt_hi] below the first dt where radius(dt) > 1 + tol, for each of k
-    model problems at once (radius: dt (k,) -> spectral radii (k,)). inf where none is unstable."""
+    model problems at once (radius: dt (..., k) -> spectral radii (..., k)). inf where none is unstable."""
     grid = np.geomspace(dt_lo, dt_hi, n_scan)
     k = np.asarray(radius(np.full(1, grid[0]))).size
-    lo = np.full(k, np.nan)
-    hi = np.full(k, np.nan)
-    prev = np.full(k, grid[0])
-    for g in grid:
-        unstable = np.asarray(radius(np.full(k, g))) > 1 + tol
-        new = unstable & np.isnan(hi)
-        hi[new], lo[new] = g, prev[new]
-        prev = np.where(np.isnan(hi), g, prev)
-    found = ~np.isnan(hi)
+    # the whole grid in one call (radius broadcasts): problem i at grid point g is entry (g, i)
+    unstable = np.asarray(radius(np.repeat(grid[:, None], k, axis=1))) > 1 + tol
+    found = unstable.any(axis=0)
+    first = np.argmax(unstable, axis=0)                   # the first unstable grid point of each problem
+    hi = np.where(found, grid[first], np.nan)
+    lo = np.where(found, grid[np.maximum(first - 1, 0)], np.nan)
     if not found.any():
         return np.full(k, np.inf)
     lo_f, hi_f = lo[found], hi[found]
@@ -122,13 +121,14 @@ class WheelGroup:
 
 
 def _amplification(step, k, size=6):
-    """The matrix (k, size, size) of a linear step: its images of the unit states, column by column."""
-    A = np.empty((k, size, size))
+    """The matrix (..., k, size, size) of a linear step: its images of the unit states, column by column
+    (the step's parameters, dt among them, broadcast against the k problems)."""
+    cols = []
     for j in range(size):
         x = np.zeros((k, size))
         x[:, j] = 1.0
-        A[:, :, j] = np.stack(step(*x.T), -1)
-    return A
+        cols.append(np.stack(np.broadcast_arrays(*step(*x.T)), -1))
+    return np.stack(np.broadcast_arrays(*cols), -1)
 
 
 def _partitioned_newmark_matrix(p, dt, beta=0.25, gamma=0.5):
@@ -249,9 +249,38 @@ class Limits:
         return name
 
 
+_CACHE = OrderedDict()     # content key -> Limits, the last _CACHE_SIZE set-ups
+_CACHE_SIZE = 32
+
+
+def _content_key(model, fleet, layout, scheme, coupling):
+    """A digest of everything limits() reads: the same arrays (by value) give the same key."""
+    h = hashlib.blake2b(f"{scheme}|{coupling}|{float(model.plane_spacing)!r}".encode(), digest_size=20)
+    for x in (model.M, model.K, model.C, model.Jdeck, model.deck_x, fleet.M, fleet.K, fleet.C, fleet.active,
+              fleet.G, fleet.k, fleet.c, fleet.Mu, fleet.vehicle, layout.lateral, layout.x_start, layout.direction):
+        a = np.ascontiguousarray(x)
+        h.update(f"{a.dtype.str}{a.shape}".encode())
+        h.update(a.tobytes())
+    return h.digest()
+
+
 def limits(model, fleet, layout, scheme, coupling):
     """Stability limits for `scheme` ("newmark" | "central_difference") and `coupling`
-    ("partitioned" | "monolithic"). Monolithic Newmark is unconditionally stable."""
+    ("partitioned" | "monolithic"). Monolithic Newmark is unconditionally stable.
+    Every set-up is scanned once: a repeat (the same matrices, fleet and layout by value, as every
+    analysis.simulate of a sweep or a benchmark has) is answered from a small cache."""
+    key = _content_key(model, fleet, layout, scheme, coupling)
+    hit = _CACHE.get(key)
+    if hit is None:
+        hit = _CACHE[key] = _limits(model, fleet, layout, scheme, coupling)
+        if len(_CACHE) > _CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    else:
+        _CACHE.move_to_end(key)
+    return replace(hit)
+
+
+def _limits(model, fleet, layout, scheme, coupling):
     inf = float("inf")
     if scheme == "newmark" and coupling == "monolithic":
         return Limits(inf, inf, inf)
