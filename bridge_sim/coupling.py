@@ -13,7 +13,8 @@ from numba import njit
 from scipy.linalg import block_diag
 
 from . import integrators, irregularity, stability
-from .integrators import newmark_correct, newmark_predict, rowdot, rowdot_into, woodbury_correct
+from .integrators import (ellpack, newmark_correct, newmark_predict, rowdot, rowdot_into, sparse_rowdot_into,
+                          woodbury_correct)
 from .bridge import BridgeModel
 from .contact import ContactMap, lumped_mass_into, to_deck_into, weights_at
 from .errors import InputError
@@ -332,10 +333,15 @@ def _envelope(values, active, rows, mx, mn):
 
 
 @njit(cache=True)
-def _respond_envelope(D, RT, out, active, rows, mx, mn):
-    """out = D @ RT (BridgeModel.response: the same map, the same row-by-row sums) and the running
-    envelopes of it, in one compiled call (it runs every step)."""
-    rowdot_into(D, RT, out)
+def _respond_envelope(D, RT, rows_nz, vals_nz, out, active, rows, mx, mn):
+    """out = D @ RT (BridgeModel.response: the same map, the same sums) and the running envelopes
+    of it, in one compiled call (it runs every step). With the map's nonzeros (rows_nz, vals_nz,
+    integrators.ellpack: a truss's member force reads four DOFs, a deflection one) only those are
+    summed, to the same bits."""
+    if rows_nz.shape[0]:
+        sparse_rowdot_into(D, rows_nz, vals_nz, out)
+    else:
+        rowdot_into(D, RT, out)
     _envelope(out, active, rows, mx, mn)
 
 
@@ -363,7 +369,9 @@ class Recorder:
         self.env_min = np.full((S, nj + nm), np.inf)
         self.env = {"joint_max": self.env_max[:, :nj], "joint_min": self.env_min[:, :nj],
                     "member_max": self.env_max[:, nj:], "member_min": self.env_min[:, nj:]}
-        self._map = np.ascontiguousarray(model.response_map()[:, :self.n_out])   # BridgeModel.response's columns
+        RT = np.ascontiguousarray(model.response_map()[:, :self.n_out])     # BridgeModel.response's columns
+        nz = ellpack(RT)
+        self._map = (RT,) + (nz if nz is not None else (np.zeros((0, 1), np.int64), np.zeros((0, 1))))
         self._out = np.empty((S, self.n_out))                                   # the responses of the step
         self._all = np.arange(S)
 
@@ -374,7 +382,7 @@ class Recorder:
         if not (D.dtype == np.float64 and D.flags.c_contiguous):
             D = np.ascontiguousarray(D, float)
         out = self._out[:D.shape[0]]
-        _respond_envelope(D, self._map, out, np.asarray(active, bool), np.asarray(rows, np.int64), self.env_max,
+        _respond_envelope(D, *self._map, out, np.asarray(active, bool), np.asarray(rows, np.int64), self.env_max,
                           self.env_min)
         if self.history:
             self.t[n] = t

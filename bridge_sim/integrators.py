@@ -37,6 +37,40 @@ def rowdot_into(x, BT, out):
                 out[s, j] += xk * BT[k, j]
 
 
+@njit(cache=True)
+def sparse_rowdot_into(x, rows, vals, out):
+    """out = x @ BT for BT given by its nonzeros column by column, padded to the same count K
+    (ELLPACK, stored (K, m): column j's row indices rows[:, j] ascending, values vals[:, j], zeros
+    after its own): rowdot_into's sums, term by term in the same order, without most of the zero
+    terms. Its bits are rowdot_into's for finite x: a sum started at +0 never becomes −0, so the
+    ±0 products of zero entries change nothing."""
+    S = x.shape[0]
+    K, m = rows.shape
+    for s in range(S):
+        for j in range(m):
+            out[s, j] = 0.0
+        for q in range(K):
+            for j in range(m):
+                out[s, j] += x[s, rows[q, j]] * vals[q, j]
+
+
+def ellpack(BT):
+    """(rows, vals), each (K, m), of BT's (n, m) nonzeros column by column for sparse_rowdot_into,
+    K the most nonzeros of any column; None when BT is too dense for it to pay (K > n / 4)."""
+    nz = BT != 0
+    counts = nz.sum(axis=0)
+    K = max(int(counts.max(initial=0)), 1)
+    if K > BT.shape[0] // 4:
+        return None
+    rows = np.zeros((K, BT.shape[1]), np.int64)
+    vals = np.zeros((K, BT.shape[1]))
+    for j in range(BT.shape[1]):
+        r = np.flatnonzero(nz[:, j])
+        rows[:r.size, j], vals[:r.size, j] = r, BT[r, j]
+        rows[r.size:, j] = r[-1] if r.size else 0          # padding: a zero term on a row already read
+    return rows, vals
+
+
 def rowdot(x, BT):
     """x @ BT, row by row (rowdot_into), for states x (S, n) or (n,)."""
     if x.ndim == 2 and x.dtype == np.float64 and x.flags.c_contiguous and BT.flags.c_contiguous:
