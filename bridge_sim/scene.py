@@ -19,6 +19,8 @@ and turned by their pitch and roll (vehicles.py: z_i = y_b + l_i φ_b + s_i θ_b
 :func:`render_png` draws one frame with matplotlib (``bridge-sim replay --snapshot``). No ROS here:
 the scene node and the replay only translate messages to and from these arrays.
 """
+import functools
+
 import numpy as np
 
 GREY = (0.6, 0.6, 0.6, 1.0)
@@ -50,7 +52,10 @@ def member_segments(points, joint_ids, member_start, member_end):
     return np.stack([points[a], points[b]], axis=1)
 
 
+@functools.lru_cache(maxsize=None)
 def _cmap(name):
+    """The colour map (matplotlib.colormaps[...] returns a new copy, whose look-up table is built
+    again at its first call: ~10 ms a frame)."""
     import matplotlib
     return matplotlib.colormaps[name]
 

@@ -43,9 +43,6 @@ def _ns(stamp):
     return stamp.sec * 10**9 + stamp.nanosec
 
 
-@pytest.mark.xfail(strict=False, reason="known race, open in issue 10: the scene node draws a frame with the "
-                   "vehicle states it has once MAX_PENDING frames wait, so a vehicle state still under DDS "
-                   "repair gives a frame with one box or an older pose")
 def test_markers_are_the_recorded_responses(recorded):
     out, reader, _ = recorded
     assert reader.finished

@@ -2,39 +2,58 @@
 
 Input: the latched BridgeModel (geometry, ids, frame), BridgeResponse (joint displacements,
 member stresses), ImpactEnvelope (impacts, for ``colour_by: impact``) and VehicleState (wheel
-positions, bounce, pitch, roll). Output, every 1/``rate`` s of simulated time and at the final
-step, stamped with the response's simulated time in the BridgeModel's frame:
+positions, bounce, pitch, roll). Output, at the first step of every 1/``rate`` s of simulated time
+and at the final step, stamped with the response's simulated time in the BridgeModel's frame:
 
 * ``markers`` (visualization_msgs/MarkerArray): namespace ``members``, one LINE_LIST of every
   member, each segment coloured by the member's current stress or by its impact / AREMA limit;
   namespace ``vehicles``, one CUBE per vehicle, id = vehicle index;
 * ``vehicle_<i>/pose`` (geometry_msgs/PoseStamped): the centre and attitude of vehicle i's box.
 
+A frame of step n is drawn from the response of step n and every vehicle's state of step n, never
+another step's: it waits (in step order) until they are all in (a state DDS is still repairing may
+come seconds after later responses). The wait is bounded: a frame whose states are not in once
+the responses are ``frame_wait_steps`` steps past it, or when more than ``max_pending`` frames
+wait, or ``end_wait`` s (wall clock) after the final step, is dropped, counted and reported on
+``diagnostics`` (WARN), as is a frame whose response never came. States are held only for frame
+steps (those waiting, and at most ``max_pending`` ahead of the responses).
+
 The geometry and colours are ``bridge_sim.scene``'s; this node only fills messages. Its
-subscriptions keep the last ``depth`` messages (reliable, keep last), so a slow scene never
-holds the lockstep back; a frame waits (a second at most, at the end) for every vehicle's state of
-its step. It ends after the final step (BridgeModel.n_steps).
+subscriptions keep the last ``depth`` messages (reliable, keep last), so a slow scene never holds
+the lockstep back. It is a managed node (managed.py): configure reads the parameters and creates
+the endpoints, it draws only while active, cleanup forgets the run; ``autostart`` (default true)
+configures and activates it at start-up. It ends after the final step (BridgeModel.n_steps).
 """
+import math
+import struct
 import sys
 import time
 
 import numpy as np
-from rclpy.node import Node
+from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 
 from .. import scene
 from ..errors import InputError
-from . import topics
+from . import cdr, topics
+from .managed import ManagedNode, declare
 
 COLOUR_BY = ("stress", "impact")
-MAX_PENDING = 5                            # frames that may wait for vehicle states
 
 
-class SceneNode(Node):
+class SceneNode(ManagedNode):
+    """The scene node, a managed node (managed.py): configure reads the parameters and creates the
+    endpoints; frames are drawn only while active."""
+
+    DIAG_NAME = "bridge_sim: scene"
+
     def __init__(self, node_name="scene", **kwargs):
-        kwargs.setdefault("start_parameter_services", False)
         super().__init__(node_name, **kwargs)
-        from .bridge_node import declare
+        self.done = False
+        self.autostart_now()
+
+    def configure(self):
         d = lambda *a: declare(self, *a)  # noqa: E731
         self.rate = d("rate", 10.0, "Frames per second of simulated time (and always the final step).")
         self.colour_by = d("colour_by", "stress", "Colour the members by 'stress' (coolwarm, compression blue) "
@@ -48,35 +67,64 @@ class SceneNode(Node):
         self.exit_at_end = d("exit_at_end", True, "Stop after the final step.")
         self.wait_for_subscribers = d("wait_for_subscribers", 0, "Skip frames until markers has this many "
                                       "subscribers (e.g. 1 for the recorder); the lockstep is never held.")
+        self.frame_wait_steps = d("frame_wait_steps", 5000, "A frame waits for its vehicles' states of its own "
+                                  "step until the responses are this many steps past it; then it is dropped "
+                                  "(counted on diagnostics), never drawn with other steps' states.")
+        self.max_pending = d("max_pending", 250, "Frames that may wait for their vehicles' states at once (and "
+                             "frame steps whose states are held ahead of the responses); beyond, the oldest "
+                             "waiting frame is dropped.")
+        self.end_wait = d("end_wait", 5.0, "After the final step: wall-clock seconds the last frames wait for "
+                          "their vehicles' states (a lost sample's DDS repair takes up to 3 s); then dropped.")
         if self.colour_by not in COLOUR_BY:
             raise InputError("<parameter>", "colour_by", f"expected one of {', '.join(COLOUR_BY)}, got {self.colour_by!r}")
-        if not self.rate > 0:
-            raise InputError("<parameter>", "rate", f"must be > 0, got {self.rate}")
+        for name, value in (("rate", self.rate), ("frame_wait_steps", self.frame_wait_steps),
+                            ("max_pending", self.max_pending), ("end_wait", self.end_wait), ("depth", depth)):
+            if not value > 0:
+                raise InputError("<parameter>", name, f"must be > 0, got {value}")
         from bridge_sim_msgs.msg import BridgeModel, BridgeResponse, ImpactEnvelope, VehicleState
         from geometry_msgs.msg import PoseStamped
         from visualization_msgs.msg import Marker, MarkerArray
         self._Marker, self._MarkerArray, self._Pose = Marker, MarkerArray, PoseStamped
         scene.stress_colours([0.0], 1.0)      # load matplotlib's colour maps now, not at the first frame
-        self.hold = 4 * depth + 8               # vehicle states held per vehicle at most
         keep = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE)
         self.pub_markers = self.create_publisher(MarkerArray, topics.MARKERS, topics.lockstep_qos())
+        self._reset()
+        self.create_subscription(BridgeModel, topics.BRIDGE_MODEL, self._on_model, topics.latched_qos())
+        self.create_subscription(ImpactEnvelope, topics.IMPACT_ENVELOPE, self._on_envelope, keep)
+        self._State, self._Response = VehicleState, BridgeResponse
+        self.create_subscription(VehicleState, topics.VEHICLE_STATE, self._on_state, keep, raw=True)
+        self.create_subscription(BridgeResponse, topics.BRIDGE_RESPONSE, self._on_response, keep, raw=True)
+
+    def _reset(self):
         self.pub_pose = []
         self.model = None
+        self.dt, self.step = None, None          # of the latest response (diagnostics stamps: sim time)
         self.impact, self.limit = None, None
-        self.states = {}                    # vehicle index -> {step: VehicleState} of the last few steps
-        self.last_ns = None
+        self.waiting = {}                        # step -> BridgeResponse of a frame waiting for its states
+        self.states = {}                         # frame step -> {vehicle index: VehicleState of that step}
+        self.last_x = {}                         # vehicle index -> (step, mean wheel x) of its latest state read
+        self.latest_state = {}                   # vehicle index -> latest step of its states (read or not)
+        self.direction = {}                      # vehicle index -> +1 / -1 along x (constant in a run)
         self.frames = 0
+        self.dropped = 0                         # frames not drawn: states missing in time, or no response
+        self.last_drop = ""
+        self.final_at = None                     # wall time the final response came
+        self.resumed = False                     # activated again: the responses of the pause are not drops
         self.done = False
         self.error = None
         self.peak_stress = 0.0
-        self.due, self.due_since = [], 0.0     # responses whose frames wait for the vehicles' states
-        self.create_subscription(BridgeModel, topics.BRIDGE_MODEL, self._on_model, topics.latched_qos())
-        self.create_subscription(ImpactEnvelope, topics.IMPACT_ENVELOPE, self._on_envelope, keep)
-        self.create_subscription(VehicleState, topics.VEHICLE_STATE, self._on_state, keep)
-        self.create_subscription(BridgeResponse, topics.BRIDGE_RESPONSE, self._on_response, keep)
+
+    def unconfigure(self):
+        self._reset()
+
+    def activated(self):
+        self.resumed = self.step is not None
 
     def _on_model(self, msg):
+        if self.model is not None:
+            return                                # one run: the latched model of that run
         self.model = msg
+        self.dt = msg.dt
         self.vehicle_index = {v: i for i, v in enumerate(msg.vehicle_ids)}
         counts = np.asarray(msg.wheel_counts, int)
         lat = np.asarray(msg.wheel_lateral, float)
@@ -91,66 +139,139 @@ class SceneNode(Node):
             self.impact = np.fmax(np.asarray(msg.member_impact_positive), np.asarray(msg.member_impact_negative))
             self.limit = np.asarray(msg.member_arema_limit)
 
-    def _on_state(self, msg):
-        if self.model is not None and msg.vehicle_id in self.vehicle_index:
-            held = self.states.setdefault(self.vehicle_index[msg.vehicle_id], {})
-            held[msg.step] = msg
-            if len(held) > self.hold:             # a bound, should responses stop coming
-                for k in sorted(held)[:len(held) - self.hold]:
-                    del held[k]
+    # ------------------------------------------------------------ which steps are frames
+    def is_frame_step(self, n):
+        """Step 0, the first step of every 1/rate s of simulated time, and the final step."""
+        m = self.model
+        if n <= 0 or n >= m.n_steps:
+            return True
+        period = 1e9 / self.rate
+
+        def slot(k):                               # the 1/rate interval of step k (1 ns of tolerance)
+            return math.floor((round(k * m.dt * 1e9) + 1) / period)
+        return slot(n) > slot(n - 1)
+
+    def _frame_steps(self, lo, hi):
+        """The frame steps in [lo, hi)."""
+        return [k for k in range(max(lo, 0), hi) if self.is_frame_step(k)]
+
+    # ------------------------------------------------------------ input
+    def _on_state(self, buf):
+        """A VehicleState, raw: only its step and vehicle are read, unless its step is a frame step
+        (or the vehicle's travel direction is still to be learned)."""
+        got = _head(buf, with_id=True)
+        if not self.active or self.model is None or self.done or got is None or got[1] not in self.vehicle_index:
+            return
+        n, v = got[0], self.vehicle_index[got[1]]
+        self.latest_state[v] = max(n, self.latest_state.get(v, -1))
+        latest = -1 if self.step is None else self.step
+        keep = self.is_frame_step(n) and (n in self.waiting or n in self.states or (
+            n > latest and sum(k > latest for k in self.states) < self.max_pending))
+        if keep or v not in self.direction:
+            msg = _decode(buf, self._State)
+            if msg is None:
+                return
+            x = float(np.mean(msg.wheel_position)) if len(msg.wheel_position) else None
+            seen = self.last_x.get(v)
+            if x is not None and (seen is None or n > seen[0]):
+                if seen is not None and (v not in self.direction or x != seen[1]):
+                    self.direction[v] = scene.travel_direction([seen[1]], [x])     # +1 until it has moved
+                self.last_x[v] = (n, x)
+            if keep:
+                self.states.setdefault(n, {})[v] = msg
+        if self.waiting:
             self._flush()
 
-    def _prune(self, step):
-        """Forget states older than ``step`` but the latest before it (frames from ``step`` on need no older)."""
-        for held in self.states.values():
-            old = sorted(k for k in held if k < step)
-            for k in old[:-1]:
-                del held[k]
-
-    def _flush(self, force=False):
-        """Draw the frames that are due, in order, each once every vehicle's state of its step is in
-        (a state DDS is still repairing may come after later responses); when more than
-        MAX_PENDING wait, or with ``force``, the oldest is drawn with what there is."""
-        n = len(self.model.vehicle_ids)
-        while self.due:
-            due = self.due[0]
-            ready = len(self.states) == n and all(due.step in h for h in self.states.values())
-            if not (ready or force or len(self.due) > MAX_PENDING):
-                return
-            self.due.pop(0)
-            self.publish(due)
-            if due.step >= self.model.n_steps and self.exit_at_end:
-                self.done = True
-
-    def _on_response(self, msg):
+    def _on_response(self, buf):
+        """A BridgeResponse, raw: only its step is read, unless it is a frame's."""
         m = self.model
-        if m is None or self.done:
+        got = _head(buf)
+        if m is None or self.done or not self.active or got is None:
             return
-        self._prune(min([d.step for d in self.due] + [msg.step]))
-        if msg.model_hash and m.model_hash and msg.model_hash != m.model_hash:
-            if self.error is None:
-                self.error = f"bridge_response carries model {msg.model_hash!r}, bridge_model is {m.model_hash!r}"
-                self.get_logger().error(self.error)
-            return
-        t_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        final = msg.step >= m.n_steps
-        if not final and self.last_ns is not None and t_ns - self.last_ns < 1e9 / self.rate - 1:
-            return
-        if not final and self.pub_markers.get_subscription_count() < self.wait_for_subscribers:
-            return
-        self.last_ns = t_ns
-        self.due.append(msg)
-        self.due_since = time.monotonic()
+        n = got[0]
+        if self.step is not None and n <= self.step:
+            return                                 # a repeat
+        final = n >= m.n_steps
+        counting = self.pub_markers.get_subscription_count() >= self.wait_for_subscribers
+        msg = None
+        if self.is_frame_step(n) and (final or counting):
+            msg = _decode(buf, self._Response)
+            if msg is None:
+                return
+            if msg.model_hash and m.model_hash and msg.model_hash != m.model_hash:
+                if self.error is None:
+                    self.error = f"bridge_response carries model {msg.model_hash!r}, bridge_model is {m.model_hash!r}"
+                    self.get_logger().error(self.error)
+                return
+        if self.step is not None and counting and not self.resumed:
+            for k in self._frame_steps(self.step + 1, n):    # responses this node never got (keep-last overflow)
+                self._drop(k, "its response never came", states=False)
+        self.step, self.resumed = n, False
+        if final:
+            self.final_at = time.monotonic()
+        if msg is not None:
+            self.waiting[n] = msg
         self._flush()
 
+    def _ready(self, n):
+        have = self.states.get(n, {})
+        V = len(self.model.vehicle_ids)
+        known = n >= self.model.n_steps or len(self.direction) == V     # the final step cannot wait for a later state
+        return len(have) == V and known
+
+    def _flush(self):
+        """Draw the waiting frames in step order, each once its states are in; drop the oldest when it
+        waited too long (steps, count, or wall time after the final step)."""
+        while self.waiting:
+            n = next(iter(self.waiting))
+            missing = [v for v in range(len(self.model.vehicle_ids)) if v not in self.states.get(n, {})]
+            if self._ready(n):
+                self.publish(self.waiting.pop(n), self.states.pop(n))
+            elif missing and all(self.latest_state.get(v, -1) > n for v in missing):
+                # each writer's states come in order: one that sent a later step has lost this one
+                # (the input's keep-last history overflowed, or it was not held: max_pending ahead)
+                self._drop(n, "a later state of each missing vehicle came first (lost)")
+            elif self.step - n > self.frame_wait_steps:
+                self._drop(n, f"the responses are {self.step - n} steps past it (frame_wait_steps)")
+            elif len(self.waiting) > self.max_pending:
+                self._drop(n, f"more than {self.max_pending} frames wait (max_pending)")
+            elif self.final_at is not None and time.monotonic() - self.final_at > self.end_wait:
+                self._drop(n, f"{self.end_wait:g} s after the final step (end_wait)")
+            else:
+                break
+        first = next(iter(self.waiting), -1 if self.step is None else self.step + 1)
+        for k in [k for k in self.states if k < first]:      # a frame that is drawn, dropped or not due
+            del self.states[k]
+        if self.final_at is not None and not self.waiting and self.exit_at_end and not self.done:
+            self.done = True
+            self.publish_status(DiagnosticStatus.WARN if self.dropped else DiagnosticStatus.OK,
+                                f"{self.frames} frames published, {self.dropped} dropped", self._counts())
+
+    def _drop(self, n, why, states=True):
+        """Count and report a frame not drawn (``states``: for want of vehicle states)."""
+        self.waiting.pop(n, None)
+        have = self.states.pop(n, {})
+        self.dropped += 1
+        missing = [vid for v, vid in enumerate(self.model.vehicle_ids) if v not in have]
+        self.last_drop = f"frame of step {n} dropped: {why}"
+        if states:
+            self.last_drop += f" (no state of {', '.join(missing)})" if missing else " (travel direction unknown)"
+        self.get_logger().warn(self.last_drop)
+        self.publish_status(DiagnosticStatus.WARN, self.last_drop, self._counts())
+
+    def _counts(self):
+        return {"frames": self.frames, "frames_dropped": self.dropped, "last_drop": self.last_drop,
+                "step": self.step if self.step is not None else ""}
+
     def tick(self):
-        """The final frame waits at most a second of wall time for the vehicles' last states."""
-        if self.due and self.due[-1].step >= self.model.n_steps and time.monotonic() - self.due_since > 1.0:
-            self._flush(force=True)
+        """After the final step the last frames wait at most end_wait s of wall time."""
+        if self.final_at is not None and self.waiting:
+            self._flush()
 
     # ------------------------------------------------------------ output
-    def frame(self, response):
-        """(MarkerArray, [PoseStamped]) of one response."""
+    def frame(self, response, states):
+        """(MarkerArray, [(vehicle index, PoseStamped)]) of one response and the vehicles' states of
+        its step ({vehicle index: VehicleState})."""
         m = self.model
         pts = scene.joint_points(m.joint_x, m.joint_y, m.joint_planes, m.plane_spacing, response.joint_deflection,
                                  response.joint_displacement_x, self.deflection_scale)
@@ -169,20 +290,14 @@ class SceneNode(Node):
         lines.colors = [_colour(c) for c in np.repeat(rgba, 2, axis=0)]
         out = self._MarkerArray(markers=[lines])
         poses = []
-        for i, held in sorted(self.states.items()):
-            earlier = [k for k in held if k <= response.step]      # its state at this step, else the latest before
-            if not earlier:
-                continue
-            st = held[max(earlier)]
+        for i, st in sorted(states.items()):
             q = np.asarray(st.displacement, float)
             bounce, pitch, roll = (list(q) + [0.0, 0.0, 0.0])[:3]
             wx = np.asarray(st.wheel_position, float)
             if wx.size == 0:
                 continue
-            before = [k for k in held if k < st.step]
-            direction = scene.travel_direction(held[max(before)].wheel_position, wx) if before else 1.0
             centre, size, quat = scene.vehicle_box(wx, self.vehicle_lateral[i], m.deck_y, bounce, pitch, roll,
-                                                   direction)
+                                                   self.direction.get(i, 1.0))
             box = self._marker(header, "vehicles", i, self._Marker.CUBE)
             _pose(box.pose, centre, quat)
             box.scale.x, box.scale.y, box.scale.z = (float(v) for v in size)
@@ -199,8 +314,8 @@ class SceneNode(Node):
         mk.frame_locked = False
         return mk
 
-    def publish(self, response):
-        markers, poses = self.frame(response)
+    def publish(self, response, states):
+        markers, poses = self.frame(response, states)
         self.pub_markers.publish(markers)
         for i, p in poses:
             self.pub_pose[i].publish(p)
@@ -209,12 +324,43 @@ class SceneNode(Node):
     def run(self, loop=None):
         from . import lockstep
         loop = loop or lockstep.Loop(self.context, [self])
+        if not self.wait_active(loop):
+            return self.error
         loop.spin_until(lambda: self.done, tick=self.tick)
         from rclpy.duration import Duration
-        for p in [self.pub_markers] + self.pub_pose:
+        for p in [self.pub_markers, self.pub_diag] + self.pub_pose:
             p.wait_for_all_acked(Duration(seconds=5.0))
-        self.get_logger().info(f"{self.frames} frames published")
+        self.get_logger().info(f"{self.frames} frames published, {self.dropped} dropped"
+                               + (f" (last: {self.last_drop})" if self.dropped else ""))
         return self.error
+
+
+_U32, _U64 = struct.Struct("<I").unpack_from, struct.Struct("<Q").unpack_from
+
+
+def _head(buf, with_id=False):
+    """(step, vehicle_id or None) of a raw BridgeResponse / VehicleState (std_msgs/Header, then
+    uint64 step, then in a VehicleState string vehicle_id), read from the CDR bytes (cdr.py: XCDR1,
+    little endian, aligned from the end of the 4-byte encapsulation); None if it is not that."""
+    try:
+        if bytes(buf[:2]) != cdr.CDR_LE:
+            return None
+        body = 12 + _U32(buf, 12)[0]            # end of header.frame_id, counted from the body's start
+        at = 4 + body + (-body % 8)
+        step = _U64(buf, at)[0]
+        if not with_id:
+            return step, None
+        k = _U32(buf, at + 8)[0]
+        return step, bytes(buf[at + 12:at + 11 + k]).decode()
+    except (struct.error, UnicodeDecodeError):
+        return None
+
+
+def _decode(buf, cls):
+    try:
+        return deserialize_message(bytes(buf), cls)
+    except Exception:                          # a malformed message: not drawn
+        return None
 
 
 def _point(p):
