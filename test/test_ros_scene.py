@@ -6,11 +6,13 @@ drawn with other steps' states. And the scene node as a managed node: its lifecy
 The frame logic is driven here by calling the node's callbacks in chosen orders (no timing); the
 transitions through its lifecycle services, the node in a process of its own.
 """
+import contextlib
 import os
 import signal
 import subprocess
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -75,6 +77,19 @@ def _scene(ctx, **kw):
     return Capture(node_name=f"scene_{time.monotonic_ns() % 10**9}", context=ctx, parameter_overrides=params(**kw))
 
 
+@pytest.fixture
+def make_scene(ctx):
+    """_scene(ctx, **parameters); every node made is destroyed at the end of the test."""
+    made = []
+
+    def make(**kw):
+        made.append(_scene(ctx, **kw))
+        return made[-1]
+    yield make
+    for node in made:
+        node.destroy_node()
+
+
 class Feed:
     """Feeds a scene node the run of `case` as DDS delivers it (raw CDR): responses and states of
     steps 0..N in step order, but for the (vehicle, step) states in `late` (delayed: a vehicle's
@@ -131,117 +146,126 @@ def _ns(stamp):
     return stamp.sec * 10**9 + stamp.nanosec
 
 
-def test_a_late_state_holds_its_frame_and_the_later_ones(ctx, case):
-    node = _scene(ctx)
-    try:
-        model = _model(case)
-        frames = _frame_steps(model)
-        assert frames[:4] == [0, 20, 40, 60] and frames[-2:] == [440, 455]
-        # car_2's state of step 40 is under repair: its states 40..300 come after the responses of 300
-        feed = Feed(node, model, late={(1, n) for n in range(40, 301)})
-        feed.steps(0, 300)
-        # frame 40 waits for car_2's state of step 40; the frames after it wait behind it, in order
-        assert [d[0] for d in node.drawn] == [0, 20]
-        assert list(node.waiting) == [k for k in frames if 40 <= k <= 300]
-        feed.give(1)                               # 260 steps late
-        assert [d[0] for d in node.drawn] == [k for k in frames if k <= 300]
-        feed.steps(301, int(model.n_steps))
-        assert [d[0] for d in node.drawn] == frames
-        assert node.dropped == 0 and node.done
-        _assert_own_states(node, model)
-        # only the states of frame steps are held: those of the 14 waiting frames, car_1's alone
-        assert feed.held == 14
-    finally:
-        node.destroy_node()
+def test_a_late_state_holds_its_frame_and_the_later_ones(make_scene, case):
+    node = make_scene()
+    model = _model(case)
+    frames = _frame_steps(model)
+    assert frames[:4] == [0, 20, 40, 60] and frames[-2:] == [440, 455]
+    # car_2's state of step 40 is under repair: its states 40..300 come after the responses of 300
+    feed = Feed(node, model, late={(1, n) for n in range(40, 301)})
+    feed.steps(0, 300)
+    # frame 40 waits for car_2's state of step 40; the frames after it wait behind it, in order
+    assert [d[0] for d in node.drawn] == [0, 20]
+    assert list(node.waiting) == [k for k in frames if 40 <= k <= 300]
+    feed.give(1)                               # 260 steps late
+    assert [d[0] for d in node.drawn] == [k for k in frames if k <= 300]
+    feed.steps(301, int(model.n_steps))
+    assert [d[0] for d in node.drawn] == frames
+    assert node.dropped == 0 and node.done
+    _assert_own_states(node, model)
+    # only the states of frame steps are held: those of the 14 waiting frames, car_1's alone
+    assert feed.held == 14
 
 
-def test_a_lost_state_drops_its_frame_when_a_later_state_comes(ctx, case):
-    node = _scene(ctx)
-    try:
-        model = _model(case)
-        feed = Feed(node, model, never={(1, 60)})       # the input's history overflowed: never delivered
-        feed.steps(0, 60)
-        assert [d[0] for d in node.drawn] == [0, 20, 40] and list(node.waiting) == [60]
-        feed.steps(61, 61)                         # car_2's state of step 61: that of 60 will not come
-        assert node.dropped == 1 and not node.waiting
-        assert node.last_drop.startswith("frame of step 60 dropped") and "lost" in node.last_drop
-        assert "car_2" in node.last_drop and "car_1" not in node.last_drop
-        feed.steps(62, int(model.n_steps))
-        assert [d[0] for d in node.drawn] == [k for k in _frame_steps(model) if k != 60]
-        _assert_own_states(node, model)
-    finally:
-        node.destroy_node()
+def test_a_lost_state_drops_its_frame_when_a_later_state_comes(make_scene, case):
+    node = make_scene()
+    model = _model(case)
+    feed = Feed(node, model, never={(1, 60)})       # the input's history overflowed: never delivered
+    feed.steps(0, 60)
+    assert [d[0] for d in node.drawn] == [0, 20, 40] and list(node.waiting) == [60]
+    feed.steps(61, 61)                         # car_2's state of step 61: that of 60 will not come
+    assert node.dropped == 1 and not node.waiting
+    assert node.last_drop.startswith("frame of step 60 dropped") and "lost" in node.last_drop
+    assert "car_2" in node.last_drop and "car_1" not in node.last_drop
+    feed.steps(62, int(model.n_steps))
+    assert [d[0] for d in node.drawn] == [k for k in _frame_steps(model) if k != 60]
+    _assert_own_states(node, model)
 
 
-def test_a_silent_vehicle_drops_the_frames_after_frame_wait_steps_and_end_wait(ctx, case):
-    node = _scene(ctx, frame_wait_steps=100, end_wait=0.3)
-    try:
-        model = _model(case)
-        N = int(model.n_steps)
-        frames = _frame_steps(model)
-        feed = Feed(node, model, never={(1, n) for n in range(60, N + 1)})     # car_2 gone at step 60
-        feed.steps(0, 160)
-        assert [d[0] for d in node.drawn] == [0, 20, 40] and node.dropped == 0
-        feed.steps(161, 161)                       # the responses are now 101 steps past frame 60
-        assert node.dropped == 1 and "frame_wait_steps" in node.last_drop and "step 60" in node.last_drop
-        assert list(node.waiting)[0] == 80
-        feed.steps(162, N)
-        # every frame more than 100 steps before the final one is dropped; the rest wait for end_wait
-        assert node.dropped == len([k for k in frames if 60 <= k < N - 100])
-        assert list(node.waiting) == [k for k in frames if k >= N - 100] and not node.done
-        node.tick()
-        assert not node.done                       # not yet end_wait after the final response
-        time.sleep(0.4)
-        node.tick()
-        assert node.done and node.frames == 3 and node.dropped == len(frames) - 3
-        assert "end_wait" in node.last_drop and "car_2" in node.last_drop and "car_1" not in node.last_drop
-        _assert_own_states(node, model)
-    finally:
-        node.destroy_node()
+def test_a_silent_vehicle_drops_the_frames_after_frame_wait_steps_and_end_wait(make_scene, case):
+    node = make_scene(frame_wait_steps=100, end_wait=0.3)
+    model = _model(case)
+    N = int(model.n_steps)
+    frames = _frame_steps(model)
+    feed = Feed(node, model, never={(1, n) for n in range(60, N + 1)})     # car_2 gone at step 60
+    feed.steps(0, 160)
+    assert [d[0] for d in node.drawn] == [0, 20, 40] and node.dropped == 0
+    feed.steps(161, 161)                       # the responses are now 101 steps past frame 60
+    assert node.dropped == 1 and "frame_wait_steps" in node.last_drop and "step 60" in node.last_drop
+    assert list(node.waiting)[0] == 80
+    feed.steps(162, N)
+    # every frame more than 100 steps before the final one is dropped; the rest wait for end_wait
+    assert node.dropped == len([k for k in frames if 60 <= k < N - 100])
+    assert list(node.waiting) == [k for k in frames if k >= N - 100] and not node.done
+    node.tick()
+    assert not node.done                       # not yet end_wait after the final response
+    time.sleep(0.4)
+    node.tick()
+    assert node.done and node.frames == 3 and node.dropped == len(frames) - 3
+    assert "end_wait" in node.last_drop and "car_2" in node.last_drop and "car_1" not in node.last_drop
+    _assert_own_states(node, model)
 
 
-def test_max_pending_bounds_the_frames_that_wait(ctx, case):
-    node = _scene(ctx, max_pending=3)
-    try:
-        model = _model(case)
-        feed = Feed(node, model, late={(0, n) for n in range(60, 200)})
-        feed.steps(0, 119)
-        assert [d[0] for d in node.drawn] == [0, 20, 40] and list(node.waiting) == [60, 80, 100]
-        feed.steps(120, 120)                       # a fourth frame would wait: the oldest is dropped
-        assert node.dropped == 1 and "max_pending" in node.last_drop and "car_1" in node.last_drop
-        assert list(node.waiting) == [80, 100, 120]
-        feed.steps(121, 199)
-        assert node.dropped == 4 and list(node.waiting) == [140, 160, 180]
-        feed.give(0)                               # car_1's states of 60..199 at last
-        feed.steps(200, int(model.n_steps))
-        assert [d[0] for d in node.drawn] == [k for k in _frame_steps(model) if not 60 <= k <= 120]
-        _assert_own_states(node, model)
-        assert feed.held <= 2 * 3 and node.dropped == 4
-    finally:
-        node.destroy_node()
+def test_max_pending_bounds_the_frames_that_wait(make_scene, case):
+    node = make_scene(max_pending=3)
+    model = _model(case)
+    feed = Feed(node, model, late={(0, n) for n in range(60, 200)})
+    feed.steps(0, 119)
+    assert [d[0] for d in node.drawn] == [0, 20, 40] and list(node.waiting) == [60, 80, 100]
+    feed.steps(120, 120)                       # a fourth frame would wait: the oldest is dropped
+    assert node.dropped == 1 and "max_pending" in node.last_drop and "car_1" in node.last_drop
+    assert list(node.waiting) == [80, 100, 120]
+    feed.steps(121, 199)
+    assert node.dropped == 4 and list(node.waiting) == [140, 160, 180]
+    feed.give(0)                               # car_1's states of 60..199 at last
+    feed.steps(200, int(model.n_steps))
+    assert [d[0] for d in node.drawn] == [k for k in _frame_steps(model) if not 60 <= k <= 120]
+    _assert_own_states(node, model)
+    assert feed.held <= 2 * 3 and node.dropped == 4
 
 
-def test_a_lost_response_is_a_dropped_frame(ctx, case):
-    node = _scene(ctx)
-    try:
-        model = _model(case)
-        feed = Feed(node, model)
-        feed.steps(0, 55)
-        node._on_response(serialize_message(_response(model, 61, feed.nj, feed.nm)))     # 56..60 never came
-        assert node.dropped == 1 and "step 60" in node.last_drop and "response never came" in node.last_drop
-        feed.steps(62, int(model.n_steps))
-        assert 60 not in [d[0] for d in node.drawn] and node.drawn[-1][0] == int(model.n_steps)
-        _assert_own_states(node, model)
-    finally:
-        node.destroy_node()
+def test_a_lost_response_is_a_dropped_frame(make_scene, case):
+    node = make_scene()
+    model = _model(case)
+    feed = Feed(node, model)
+    feed.steps(0, 55)
+    node._on_response(serialize_message(_response(model, 61, feed.nj, feed.nm)))     # 56..60 never came
+    assert node.dropped == 1 and "step 60" in node.last_drop and "response never came" in node.last_drop
+    feed.steps(62, int(model.n_steps))
+    assert 60 not in [d[0] for d in node.drawn] and node.drawn[-1][0] == int(model.n_steps)
+    _assert_own_states(node, model)
 
 
 # ---------------------------------------------------------------- lifecycle
-def _scene_process(lease, tmp_path, *extra):
-    env = launcher.ros_env(lease.domain_id)
+@contextlib.contextmanager
+def _scene_process(tmp_path, *extra):
+    """A scene_node process with autostart:=false on a domain of its own, and a client node there;
+    yields (process, client node, lifecycle calls); the process is stopped (SIGINT, then SIGKILL)
+    and everything closed at the end."""
+    from lifecycle_msgs.msg import Transition
+    from lifecycle_msgs.srv import ChangeState, GetState
+    lease = DomainLease()
     argv = [launcher.executable("scene_node"), "--ros-args", "-p", "autostart:=false", *extra]
-    return subprocess.Popen(argv, env=env, cwd=str(tmp_path), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            start_new_session=True, text=True)
+    proc = subprocess.Popen(argv, env=launcher.ros_env(lease.domain_id), cwd=str(tmp_path), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, start_new_session=True, text=True)
+    cctx, node = _client_node(lease.domain_id)
+    calls = SimpleNamespace(
+        state=lambda: _call(node, GetState, "/scene/get_state", GetState.Request()).current_state.id,
+        change=lambda tid: _call(node, ChangeState, "/scene/change_state",
+                                 ChangeState.Request(transition=Transition(id=tid))).success)
+    try:
+        yield proc, node, calls
+    finally:
+        for sig in (signal.SIGINT, signal.SIGKILL):
+            if proc.poll() is None:
+                os.killpg(proc.pid, sig)
+                try:
+                    proc.wait(10)
+                except subprocess.TimeoutExpired:
+                    pass
+        node.destroy_node()
+        cctx.shutdown()
+        lease.close()
 
 
 def _spin(node, until, timeout=20.0):
@@ -258,17 +282,14 @@ def _spin(node, until, timeout=20.0):
 def test_scene_as_a_managed_node_configure_cleanup_activate_deactivate(case, tmp_path):
     from diagnostic_msgs.msg import DiagnosticArray
     from lifecycle_msgs.msg import State, Transition
-    from lifecycle_msgs.srv import ChangeState, GetState
     from rcl_interfaces.srv import ListParameters
     from visualization_msgs.msg import MarkerArray
     from bridge_sim_msgs.msg import BridgeModel, BridgeResponse, VehicleState
     from bridge_sim.ros import topics
 
-    lease = DomainLease()
-    proc = _scene_process(lease, tmp_path)
-    cctx, node = _client_node(lease.domain_id)
     got, diag = [], []
-    try:
+    with _scene_process(tmp_path) as (proc, node, calls):
+        state, change = calls.state, calls.change
         node.create_subscription(MarkerArray, topics.MARKERS, lambda m: got.append(_ns(m.markers[0].header.stamp)),
                                  topics.lockstep_qos())
         node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, lambda m: diag.extend(m.status),
@@ -276,13 +297,6 @@ def test_scene_as_a_managed_node_configure_cleanup_activate_deactivate(case, tmp
         pub_model = node.create_publisher(BridgeModel, topics.BRIDGE_MODEL, topics.latched_qos())
         pub_resp = node.create_publisher(BridgeResponse, topics.BRIDGE_RESPONSE, topics.lockstep_qos())
         pub_state = node.create_publisher(VehicleState, topics.VEHICLE_STATE, topics.lockstep_qos())
-
-        def state():
-            return _call(node, GetState, "/scene/get_state", GetState.Request()).current_state.id
-
-        def change(tid):
-            return _call(node, ChangeState, "/scene/change_state",
-                         ChangeState.Request(transition=Transition(id=tid))).success
 
         def names():
             return set(_call(node, ListParameters, "/scene/list_parameters", ListParameters.Request()).result.names)
@@ -305,7 +319,7 @@ def test_scene_as_a_managed_node_configure_cleanup_activate_deactivate(case, tmp
 
         def feed(lo, hi, drawn=False):
             """Steps lo..hi; with `drawn`, wait at each frame step for its frame (the node's inputs
-            keep the last 100 messages: a burst faster than it draws would overflow them)."""
+            keep the last `depth` messages: a burst faster than it draws could overflow them)."""
             for n in range(lo, hi + 1):
                 for v in range(V):
                     pub_state.publish(_state(model, v, n))
@@ -332,47 +346,21 @@ def test_scene_as_a_managed_node_configure_cleanup_activate_deactivate(case, tmp
         end = [s for s in diag if "frames published" in s.message]
         assert end and end[-1].message == f"{len(got)} frames published, 0 dropped" and end[-1].level == b"\x00"
         assert end[-1].hardware_id == "/scene" and end[-1].name == "bridge_sim: scene"
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait(10)
-        node.destroy_node()
-        cctx.shutdown()
-        lease.close()
 
 
 def test_scene_configure_refuses_a_bad_parameter(tmp_path):
     from diagnostic_msgs.msg import DiagnosticArray
     from lifecycle_msgs.msg import State, Transition
-    from lifecycle_msgs.srv import ChangeState, GetState
     from bridge_sim.ros import topics
-    lease = DomainLease()
-    proc = _scene_process(lease, tmp_path, "-p", "colour_by:=speed")
-    cctx, node = _client_node(lease.domain_id)
     diag = []
-    try:
+    with _scene_process(tmp_path, "-p", "colour_by:=speed") as (proc, node, calls):
         node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, lambda m: diag.extend(m.status),
                                  topics.diagnostics_qos())
-        assert _call(node, GetState, "/scene/get_state", GetState.Request()).current_state.id == \
-            State.PRIMARY_STATE_UNCONFIGURED
-        ok = _call(node, ChangeState, "/scene/change_state",
-                   ChangeState.Request(transition=Transition(id=Transition.TRANSITION_CONFIGURE))).success
-        assert not ok
-        assert _call(node, GetState, "/scene/get_state", GetState.Request()).current_state.id == \
-            State.PRIMARY_STATE_UNCONFIGURED
+        assert calls.state() == State.PRIMARY_STATE_UNCONFIGURED
+        assert not calls.change(Transition.TRANSITION_CONFIGURE)
+        assert calls.state() == State.PRIMARY_STATE_UNCONFIGURED
         assert _spin(node, lambda: diag)
         assert diag[0].level == b"\x02" and "colour_by" in diag[0].message and "'speed'" in diag[0].message
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGINT)
-            try:
-                proc.wait(10)
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait(10)
-        node.destroy_node()
-        cctx.shutdown()
-        lease.close()
 
 
 def test_scene_refuses_a_bad_parameter_at_autostart_in_one_line(tmp_path):

@@ -15,12 +15,15 @@ another step's: it waits (in step order) until they are all in (a state DDS is s
 come seconds after later responses). The wait is bounded: a frame whose states are not in once
 the responses are ``frame_wait_steps`` steps past it, or when more than ``max_pending`` frames
 wait, or ``end_wait`` s (wall clock) after the final step, is dropped, counted and reported on
-``diagnostics`` (WARN), as is a frame whose response never came. States are held only for frame
-steps (those waiting, and at most ``max_pending`` ahead of the responses).
+``diagnostics`` (WARN), as is a frame whose response never came. A frame is dropped at once when
+every vehicle it lacks has sent a later state: each vehicle's states come in order, so the missing
+one was lost. States are held only for frame steps (those waiting, and at most ``max_pending``
+ahead of the responses), and only frame steps' messages are decoded (the others are taken raw and
+their step read from the CDR bytes).
 
 The geometry and colours are ``bridge_sim.scene``'s; this node only fills messages. Its
 subscriptions keep the last ``depth`` messages (reliable, keep last), so a slow scene never holds
-the lockstep back. It is a managed node (managed.py): configure reads the parameters and creates
+the lockstep back (one starved of CPU loses the oldest: their frames are dropped, counted). It is a managed node (managed.py): configure reads the parameters and creates
 the endpoints, it draws only while active, cleanup forgets the run; ``autostart`` (default true)
 configures and activates it at start-up. It ends after the final step (BridgeModel.n_steps).
 """
@@ -63,7 +66,8 @@ class SceneNode(ManagedNode):
         self.line_width = d("line_width", 0.15, "Width of the member lines (m).")
         self.stress_scale = d("stress_scale", 0.0, "Stress (Pa) drawn at full colour; 0: the largest |stress| "
                               "seen so far.")
-        depth = d("depth", 100, "Depth of the input subscriptions (reliable, keep last).")
+        depth = d("depth", 1000, "Depth of the input subscriptions (reliable, keep last: a scene starved of "
+                  "CPU loses the oldest, and the frames they belong to are dropped, counted).")
         self.exit_at_end = d("exit_at_end", True, "Stop after the final step.")
         self.wait_for_subscribers = d("wait_for_subscribers", 0, "Skip frames until markers has this many "
                                       "subscribers (e.g. 1 for the recorder); the lockstep is never held.")

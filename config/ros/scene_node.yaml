@@ -9,5 +9,8 @@
     deflection_scale: 100.0      # joints drawn displaced by this many times their displacement
     line_width: 0.15             # m
     stress_scale: 0.0            # Pa at full colour; 0: the largest |stress| seen so far
-    depth: 100                   # input subscriptions: reliable, keep last this many
+    depth: 1000                  # input subscriptions: reliable, keep last this many
     exit_at_end: true
+    frame_wait_steps: 5000       # a frame waits for its vehicles' states of its step until the responses are this far past it
+    max_pending: 250             # frames that may wait at once (and frame steps whose states are held ahead)
+    end_wait: 5.0                # s (wall clock) the last frames wait after the final step; then dropped (counted)
