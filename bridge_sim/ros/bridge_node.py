@@ -219,9 +219,15 @@ class BridgeNode(ManagedNode):
         within(np.zeros(1), one)
 
     def activated(self):
+        if self.exchange is not None and self.deadline is not None or self.held:
+            self._diagnostics(DiagnosticStatus.OK, f"active again at step {self.step}")
         if self.held:                  # deactivated mid-run: go on with the step that was held
             self.held = False
             self._request(self.params["step_timeout"])
+
+    def deactivated(self):
+        if self.exchange is not None:      # (vehicles see the transition_event and stop their step timeouts)
+            self._diagnostics(DiagnosticStatus.OK, f"inactive: no further step is requested (at step {self.step})")
 
     def _on_diag(self, msg):
         """A vehicle node's ERROR (its refusal of the scenario, or its lockstep failure) ends the run."""

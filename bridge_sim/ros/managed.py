@@ -9,7 +9,8 @@ services):
   a refusal (bad input) leaves the node unconfigured, is published on ``diagnostics`` (ERROR,
   ``hardware_id`` the node's full name) and is what configure answers;
 * activate: the lockstep may start (:attr:`active`); deactivate holds it (the bridge requests no
-  further step, a vehicle answers none) until activated again;
+  further step, a vehicle answers none) until activated again; a vehicle does not count its
+  wall-clock step timeout while the bridge reports itself inactive (:class:`PeerLifecycle`);
 * cleanup: back to unconfigured (:meth:`unconfigure`); shutdown: the node's run ends.
 
 The parameter ``autostart`` (default true) makes the node configure and activate itself at
@@ -28,13 +29,54 @@ from . import topics
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
 
 
+# An empty string array as a parameter value: rcl cannot type an empty YAML list, so `[]` cannot be
+# written in a params file or after -p, and a parameter left unset (NOT_SET) is dumped by
+# `ros2 param dump` as `null`, which reads back as the string 'null'. A string array declared
+# without a default is declared as [''] instead, and [''] reads as "not given" (None).
+UNSET_STRINGS = [""]
+
+
 def declare(node, name, default, description, dynamic=False):
     """Declare a read-only parameter with its description; returns its value (declared once:
-    a second configure after cleanup reads the same parameter)."""
+    a second configure after cleanup reads the same parameter). A string array given as
+    ``Parameter.Type.STRING_ARRAY`` (no default) is declared as [''] and read as None when
+    nothing else is given (UNSET_STRINGS), so that ``ros2 param dump`` writes it back loadable."""
+    from rclpy.parameter import Parameter
     if node.has_parameter(name):
-        return node.get_parameter_or(name).value          # a typed parameter never set: None
-    desc = ParameterDescriptor(description=description, read_only=True, dynamic_typing=dynamic)
-    return node.declare_parameter(name, default, desc).value
+        value = node.get_parameter_or(name).value          # a typed parameter never set: None
+    else:
+        if default is Parameter.Type.STRING_ARRAY:
+            default = list(UNSET_STRINGS)
+        desc = ParameterDescriptor(description=description, read_only=True, dynamic_typing=dynamic)
+        value = node.declare_parameter(name, default, desc).value
+    return None if value == UNSET_STRINGS else value
+
+
+def index_from_params_files(stem, key, cli_args=None):
+    """The k of the one node ``.../<stem><k>`` that the ``--params-file`` files of ``cli_args`` and
+    of the process's command line give parameters for, with ``key`` == k among them; None if none
+    or several. A node whose name carries an index (vehicle_<k>) so finds it in the file
+    ``ros2 param dump /vehicle_<k>`` wrote, which is keyed by that name (rcl applies a file's
+    entries only to the node of that name)."""
+    import sys
+
+    import yaml
+    argv = list(cli_args or []) + sys.argv[1:]
+    found = set()
+    for i, a in enumerate(argv[:-1]):
+        if a != "--params-file":
+            continue
+        try:
+            with open(argv[i + 1]) as fh:
+                doc = yaml.safe_load(fh)
+        except (OSError, yaml.YAMLError):
+            continue                       # rcl reports an unreadable file itself
+        for name, body in (doc or {}).items() if isinstance(doc, dict) else ():
+            last = str(name).rstrip("/").rsplit("/", 1)[-1]
+            params = body.get("ros__parameters", {}) if isinstance(body, dict) else {}
+            if last.startswith(stem) and last[len(stem):].isdigit() and params.get(key) == int(last[len(stem):]):
+                found.add(int(last[len(stem):]))
+    return found.pop() if len(found) == 1 else None
 
 
 def fq(node):
@@ -49,6 +91,26 @@ def stamp_of(node):
     if dt and step:
         t.sec, t.nanosec = divmod(int(round(step * dt * 1e9)), 1_000_000_000)
     return t
+
+
+class PeerLifecycle:
+    """A peer's lifecycle state as it reports it: its ``<peer>/transition_event`` (lifecycle_msgs/
+    TransitionEvent, published by every rclpy/rclcpp lifecycle node on each transition).
+    :attr:`active` is true until the peer reports a transition to anything but active (a peer
+    that autostarted went active before anyone listened); a node waiting on that peer does not
+    count time while it is false (docs/ros.md, "Managed nodes")."""
+
+    def __init__(self, node, peer):
+        from lifecycle_msgs.msg import TransitionEvent
+        self.active = True
+        self.label = ""
+        # rcl_lifecycle's publisher: reliable, keep last 10, volatile (rmw_qos_profile_default)
+        self.sub = node.create_subscription(TransitionEvent, f"{peer}/transition_event", self._on_event, 10)
+
+    def _on_event(self, msg):
+        from lifecycle_msgs.msg import State
+        self.active = msg.goal_state.id == State.PRIMARY_STATE_ACTIVE
+        self.label = msg.goal_state.label
 
 
 class ManagedNode(LifecycleNode):
@@ -122,6 +184,12 @@ class ManagedNode(LifecycleNode):
             for x in items:
                 if id(x) not in old:
                     getattr(self, f"destroy_{kind}")(x)
+        # The loop serving this node (wait_active) lists the nodes' entities every Loop.REFRESH s and
+        # would otherwise put a destroyed subscription into its next wait set (a transition runs
+        # inside Loop.serve): make it list them again now. (Loop.add does the same for a new node.)
+        loop = getattr(self, "serving_loop", None)
+        if loop is not None and hasattr(loop, "_listed"):
+            loop._listed = None
 
     def on_activate(self, state):
         self.active = True
@@ -130,6 +198,7 @@ class ManagedNode(LifecycleNode):
 
     def on_deactivate(self, state):
         self.active = False
+        self.deactivated()
         return SUCCESS
 
     def on_cleanup(self, state):
@@ -158,8 +227,12 @@ class ManagedNode(LifecycleNode):
     def activated(self):
         """Called on activate."""
 
+    def deactivated(self):
+        """Called on deactivate."""
+
     def wait_active(self, loop):
         """Serve the services until activated (or shut down / done); False if it never was."""
+        self.serving_loop = loop
         loop.spin_until(lambda: self.active or self.done or not self.context.ok())
         return self.active
 

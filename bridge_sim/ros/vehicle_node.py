@@ -29,7 +29,7 @@ from ..errors import InputError
 from ..exchange import Refused
 from . import lockstep, messages, topics
 from .bridge_node import LockstepError, declare, run_node, vehicle_node_name, _wants_help
-from .managed import ManagedNode
+from .managed import ManagedNode, PeerLifecycle, index_from_params_files
 from bridge_sim_msgs.msg import CouplerState, VehicleState, WheelContactForces, WheelKinematics
 
 PARAMS = {
@@ -79,6 +79,9 @@ class VehicleNode(ManagedNode):
                 if vid not in ids:
                     raise InputError(scenario, "vehicle_id", f"no vehicle {vid!r} in this scenario (vehicles: {', '.join(ids)})")
                 index = ids.index(vid)
+            if index < 0 and not vid:          # a params file of one node vehicle_<k> (ros2 param dump /vehicle_<k>)
+                index = index_from_params_files("vehicle_", "vehicle_index", kwargs.get("cli_args"))
+                index = -1 if index is None else index
             if index < 0:
                 raise InputError("<parameter>", "vehicle_index", "give vehicle_index (or vehicle_id) of this node's vehicle")
             vehicle_index = index
@@ -115,6 +118,7 @@ class VehicleNode(ManagedNode):
         self._publish_forces = lockstep.raw_publisher_fn(self.pub_forces)
         self._publish_state = lockstep.raw_publisher_fn(self.pub_state)
         self._state_count = self.pub_state.handle.get_subscription_count
+        self.bridge_state = PeerLifecycle(self, "bridge")       # deactivated: no step timeout runs
         frame = self.frame = p["frame_id"]
         self.kin_in = messages.KinematicsIn(case.vehicle_ids, case.wheel_counts, self.wheels, s.dt, frame)
         nw = case.wheel_counts[v]
@@ -316,6 +320,8 @@ class VehicleNode(ManagedNode):
         self.seen_bridge = self.seen_bridge or bridges > 0
         if self.seen_bridge and bridges == 0:
             self.fail(f"vehicle {self.vehicle_id}: the bridge went away while this vehicle waited for step {self.step}")
+        elif not self.bridge_state.active:         # the bridge holds the lockstep (inactive): no time counts
+            self.last = time.monotonic()
         elif idle > limit:
             self.fail(f"vehicle {self.vehicle_id}: no kinematics for step {self.step} from the bridge within {limit:g} s")
 
