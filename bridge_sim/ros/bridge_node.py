@@ -219,7 +219,7 @@ class BridgeNode(ManagedNode):
         within(np.zeros(1), one)
 
     def activated(self):
-        if self.exchange is not None and self.deadline is not None or self.held:
+        if (self.exchange is not None and self.deadline is not None) or self.held:
             self._diagnostics(DiagnosticStatus.OK, f"active again at step {self.step}")
         if self.held:                  # deactivated mid-run: go on with the step that was held
             self.held = False
