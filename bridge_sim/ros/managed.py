@@ -184,12 +184,6 @@ class ManagedNode(LifecycleNode):
             for x in items:
                 if id(x) not in old:
                     getattr(self, f"destroy_{kind}")(x)
-        # The loop serving this node (wait_active) lists the nodes' entities every Loop.REFRESH s and
-        # would otherwise put a destroyed subscription into its next wait set (a transition runs
-        # inside Loop.serve): make it list them again now. (Loop.add does the same for a new node.)
-        loop = getattr(self, "serving_loop", None)
-        if loop is not None and hasattr(loop, "_listed"):
-            loop._listed = None
 
     def on_activate(self, state):
         self.active = True
@@ -232,7 +226,6 @@ class ManagedNode(LifecycleNode):
 
     def wait_active(self, loop):
         """Serve the services until activated (or shut down / done); False if it never was."""
-        self.serving_loop = loop
         loop.spin_until(lambda: self.active or self.done or not self.context.ok())
         return self.active
 
