@@ -90,6 +90,10 @@ def adapt_to_offers(profiles):
     return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=1000, reliability=rel, durability=dur)
 
 
+# At most this many messages are held until the run's simulated time is known (see _record).
+EARLY_HOLD = 1000
+
+
 class RecorderNode(ManagedNode):
     """The recorder, a managed node (managed.py): configure opens the bag, cleanup closes it.
 
@@ -155,6 +159,7 @@ class RecorderNode(ManagedNode):
         self._stamped = set()            # resolved names whose stamps are simulated time by contract
         self.sim_ns = 0                  # latest simulated time seen (ns)
         self._have_sim = False
+        self._early = []                 # messages held until the run's simulated time is known
         self.final_step = None if self.n_steps < 0 else (self.n_steps or None)
         self.ended = False               # final step seen
         self.last_step = None            # of the latest BridgeResponse
@@ -263,8 +268,14 @@ class RecorderNode(ManagedNode):
         _, cls, offered = self._subs[full]
         if full not in self.writer.topics:
             self._register(full, cls, offered)
-        t = self._log_time(full, data, cls)
-        self.writer.write(full, data, log_time=t)
+        if not self._have_sim and full not in self._stamped and len(self._early) < EARLY_HOLD:
+            # Its stamp can be checked only against the run's simulated time, which no message has
+            # given yet (messages arrive in wire order, not topic order): hold it until one does.
+            self._early.append((full, data, cls))
+        else:
+            self.writer.write(full, data, log_time=self._log_time(full, data, cls))
+            if self._early and self._have_sim:
+                self._write_early()
         self._last_msg = time.monotonic()
         if full == self.model_topic and self.n_steps == 0 and self.final_step is None:
             self.final_step = int(cdr.decode(data, cls).n_steps)      # the run's own model: the first one
@@ -281,6 +292,11 @@ class RecorderNode(ManagedNode):
             self.ended = True
             self.get_logger().info(f"final step {self.last_step} recorded; closing after {self.end_linger:g} s of quiet "
                                    f"once the run's nodes are gone (at most {self.end_timeout:g} s of quiet)")
+
+    def _write_early(self):
+        early, self._early = self._early, []
+        for full, data, cls in early:
+            self.writer.write(full, data, log_time=self._log_time(full, data, cls))
 
     def _log_time(self, full, data, cls):
         """The message's stamp if it passes the check (see the module docstring), else the recorder's
@@ -389,6 +405,10 @@ class RecorderNode(ManagedNode):
                 held[sig] = signal.signal(sig, signal.SIG_IGN)
             except ValueError:          # not the main thread: nothing to hold off
                 pass
+        try:
+            self._write_early()
+        except Exception as e:          # nothing may keep the bag from closing
+            self.get_logger().error(f"held messages not recorded: {type(e).__name__}: {e}")
         c = self.writer.custom_data
         c["bridge_sim.not_recorded"] = str(sum(self.not_recorded.values()))
         for (t, k), n in sorted(self.not_recorded.items()):
