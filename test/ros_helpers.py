@@ -56,3 +56,26 @@ def model_msg_of(case):
                        member_kinds=list(m.member_kinds), member_planes=list(m.member_planes),
                        joint_planes=list(m.joint_planes), member_area=np.asarray(m.member_area, float).tolist(),
                        dt=float(case.dt), n_steps=int(case.n_steps[0]))
+
+
+def run_killing(system, node, at_step, timeout):
+    """Run a RosSystem and SIGKILL `node` from the collector's callback as the response of `at_step`
+    arrives (at any run speed the kill lands long before the run's end; a supervisor poll could
+    come too late). The run must fail: returns (the RosRunError, exit codes, the step of the kill)."""
+    import signal
+    from bridge_sim.ros import launcher
+    killed = {}
+
+    def kill(step):
+        if not killed and step >= at_step:
+            killed["step"] = step
+            system.kill(node, signal.SIGKILL)
+    try:
+        system._init_local()
+        system.collector.on_step = kill
+        with pytest.raises(launcher.RosRunError) as err:
+            system.run(timeout)
+        codes = {n: p.poll() for n, p in system.procs.items()}
+    finally:
+        system.close()
+    return err.value, codes, killed["step"]

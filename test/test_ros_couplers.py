@@ -14,6 +14,7 @@ import yaml
 
 from bridge_sim.errors import InputError
 from bridge_sim.ros import launcher, mcap_io
+from ros_helpers import run_killing
 from test_ros_system import (REPO, RUN_TIMEOUT, SCENARIO_TEXT, SPEED, assert_rel, no_leftover_nodes,  # noqa: F401
                              no_rejections, reference)
 
@@ -123,21 +124,8 @@ def test_a_killed_coupled_vehicle_is_named_by_the_bridge(scenario, tmp_path):
     one whose coupler state never came (or, if the kill landed between its coupler state and its
     forces, as the only silent car). The others stop by themselves."""
     system = launcher.RosSystem(scenario, SPEED, IC, tmp_path, step_timeout=2.0, monitor=False)
-    killed = {}
-
-    def kill_at_100(step):
-        if not killed and step >= 100:
-            killed["step"] = step
-            system.kill("vehicle_1", signal.SIGKILL)
-    try:
-        system._init_local()
-        system.collector.on_step = kill_at_100
-        with pytest.raises(launcher.RosRunError) as err:
-            system.run(RUN_TIMEOUT)
-        codes = {n: p.poll() for n, p in system.procs.items()}
-    finally:
-        system.close()
-    msg = str(err.value)
+    error, codes, killed_step = run_killing(system, "vehicle_1", 100, RUN_TIMEOUT)
+    msg = str(error)
     print(f"\n{msg}")
     car2 = "car_2 (index 1, node vehicle_1)"
     m = re.search(r"bridge_node failed \(exit 1\): .*vehicle (.*) sent no contact forces for step (\d+) within 2 s"
@@ -146,6 +134,6 @@ def test_a_killed_coupled_vehicle_is_named_by_the_bridge(scenario, tmp_path):
     silent_forces, stopped_at, silent_couplers = m.group(1), int(m.group(2)), m.group(4)
     assert silent_couplers == car2 or (silent_couplers is None and silent_forces == car2), msg
     assert f"no coupler state for step {stopped_at} " in msg or silent_couplers is None
-    assert killed["step"] <= stopped_at < reference(scenario, IC)["n"]
+    assert killed_step <= stopped_at < reference(scenario, IC)["n"]
     assert codes["bridge"] == 1 and codes["vehicle_1"] == -signal.SIGKILL
     assert codes["vehicle_0"] == 1 and codes["vehicle_2"] == 1

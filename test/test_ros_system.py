@@ -26,6 +26,7 @@ from bridge_sim import analysis, coupling
 from bridge_sim.config import load_scenario
 from bridge_sim.ros import launcher, messages
 from bridge_sim.ros.bridge_node import DIAG_NAME
+from ros_helpers import run_killing
 
 REPO = Path(__file__).resolve().parents[1]
 PREFIX = Path(sys.prefix)
@@ -276,23 +277,8 @@ def test_two_runs_on_different_domains_do_not_see_each_other(scenario, tmp_path)
 # ---------------------------------------------------------------- (d) a vehicle dies
 def test_killed_vehicle_stops_the_bridge_naming_vehicle_and_step(scenario, tmp_path):
     system = launcher.RosSystem(scenario, SPEED, "bounce_roll", tmp_path, step_timeout=2.0)
-    killed = {}
-
-    def kill_at_100(step):
-        # Killed from the collector's callback, as the response of step 100 arrives: at any run
-        # speed the kill lands long before the run's end (a supervisor poll could come too late).
-        if not killed and step >= 100:
-            killed["step"] = step
-            system.kill("vehicle_1", signal.SIGKILL)
-    try:
-        system._init_local()
-        system.collector.on_step = kill_at_100
-        with pytest.raises(launcher.RosRunError) as err:
-            system.run(RUN_TIMEOUT)
-        codes = {n: p.poll() for n, p in system.procs.items()}
-    finally:
-        system.close()
-    msg = str(err.value)
+    error, codes, killed_step = run_killing(system, "vehicle_1", 100, RUN_TIMEOUT)
+    msg = str(error)
     m = re.search(r"bridge_node failed \(exit 1\): .*vehicle car_2 \(index 1, node vehicle_1\) sent no contact "
                   r"forces for step (\d+) within 2 s", msg)
     assert m, msg
@@ -301,7 +287,7 @@ def test_killed_vehicle_stops_the_bridge_naming_vehicle_and_step(scenario, tmp_p
     # (its state for step k follows its forces for k). How many steps ran between seeing step 100 and
     # the kill landing depends only on the machine's speed, so it is not bounded here.
     ref = reference(scenario, "bounce_roll")
-    assert killed["step"] <= stopped_at < ref["n"]
+    assert killed_step <= stopped_at < ref["n"]
     answered = [k for (vid, k) in system.collector.state if vid == "car_2"]
     assert answered and max(answered) + 1 <= stopped_at
     assert all(c is not None for c in codes.values()), codes
