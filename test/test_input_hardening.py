@@ -5,9 +5,12 @@ built-in file used in place of a broken local one, or an over-long or multi-line
 The trees are built as in test_bad_input (copies of config/ test_warren + test_two_cars under tmp_path).
 """
 import copy
+import ctypes
 import math
 import os
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -131,11 +134,30 @@ def test_unusable_local_file_is_not_replaced(kind, words, which, tmp_path, capsy
     assert "resolves to" in line
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root reads a file without read permission")
+def _as_unprivileged_root():
+    """subprocess preexec_fn: drop CAP_DAC_OVERRIDE and CAP_DAC_READ_SEARCH from the capability
+    bounding set, so that root's next exec runs subject to file permissions, like any user (root
+    otherwise reads a file of mode 000, and CI runs as root)."""
+    libc = ctypes.CDLL(None, use_errno=True)
+    for cap in (CAP_DAC_OVERRIDE, CAP_DAC_READ_SEARCH):
+        if libc.prctl(PR_CAPBSET_DROP, cap, 0, 0, 0) != 0:
+            raise OSError(ctypes.get_errno(), f"prctl(PR_CAPBSET_DROP, {cap})")
+
+
+PR_CAPBSET_DROP, CAP_DAC_OVERRIDE, CAP_DAC_READ_SEARCH = 24, 1, 2     # <linux/prctl.h>, <linux/capability.h>
+
+
 def test_unreadable_local_file(tmp_path, capsys):
     paths = make_tree(tmp_path)
     paths["bridges"].chmod(0)
-    one_line(capsys, ["modes", paths["scenarios"]], paths["scenarios"], "bridge", "not readable")
+    argv, words = ["modes", paths["scenarios"]], (paths["scenarios"], "bridge", "not readable")
+    if os.geteuid() != 0:
+        one_line(capsys, argv, *words)
+        return
+    p = subprocess.run([sys.executable, "-m", "bridge_sim.cli", *map(str, argv)], cwd=ROOT, capture_output=True,
+                       text=True, timeout=120, preexec_fn=_as_unprivileged_root)
+    line = assert_one_line(p.returncode, p.stderr, *words)
+    assert len(line) < MAX_LINE + len(str(paths["scenarios"])), line
 
 
 def test_resolved_files_are_printed(tmp_path, capsys):
