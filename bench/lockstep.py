@@ -1,6 +1,6 @@
 """Lockstep steps/s of the bridge_sim node system, beside a naive rclpy baseline (not a test).
 
-    .venv/bin/python bench/lockstep.py [--repeat K] [--only REGEX]
+    .venv/bin/python bench/lockstep.py [--pairs K] [--repeat K] [--only REGEX]
 
 Coupled runs of config/scenarios/bench_six_vehicles.yaml (test_warren truss, rigid-body cars,
 dt 2 ms, 3,546 steps; the one-vehicle case takes its first car only, same steps):
@@ -20,7 +20,11 @@ Before and after issue 8 in the same run: lockstep.Loop now runs on rclpy.experi
 EventsExecutor; the wait-set loop it replaced lives on in bench/waitset_loop.py only. The rows
 marked "before" run the same node code on that loop: node processes started by this script (the
 "after" rows beside them are started the same way, on lockstep.Loop), and the composed run with
-it patched in. The last lines give each after row against its before row.
+it patched in. The last lines give each after row against its before row. On this shared machine
+one configuration's figure moves by 10-20 % from one run to the next (and "physics only" by up to 2x
+within an hour), more than the two loops differ, so each before/after pair is run K times
+interleaved (before, after, after, before, ...; --pairs, default 5): the table gives the median of
+each side, and the last lines the median and range of the K paired ratios.
 "raw lockstep messages" rows exchange the exact raw CDR buffers the nodes send, with no physics
 and no node code, driven four ways: the wait-set loop (before), lockstep.Loop (after),
 rclpy.executors.SingleThreadedExecutor and a bare rclpy.experimental.EventsExecutor (only the
@@ -501,9 +505,34 @@ def physics_only(scenario):
     return case.n_steps / secs, None, None, 1e6 * secs / case.n_steps
 
 
+def _median(xs):
+    xs = sorted(xs)
+    k = len(xs) // 2
+    return xs[k] if len(xs) % 2 else 0.5 * (xs[k - 1] + xs[k])
+
+
+def _print_row(label, result):
+    cpu = "  ".join("    -" if c is None else f"{c:5.0f}" for c in result[1:])
+    print(f"{label:82s} {result[0]:8.0f}   {cpu}", flush=True)
+
+
+def _run_pair(before_fn, after_fn, pairs):
+    """``pairs`` runs of each, interleaved (before, after, after, before, ...), so that a drift of
+    the machine's speed during the run falls on both alike. Returns (before runs, after runs)."""
+    runs = {"before": [], "after": []}
+    for i in range(pairs):
+        order = (("before", before_fn), ("after", after_fn))
+        for name, fn in (order if i % 2 == 0 else order[::-1]):
+            runs[name].append(fn())
+    return runs["before"], runs["after"]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=1, help="runs per configuration (the best is printed)")
+    ap.add_argument("--repeat", type=int, default=1, help="runs of a row that is not a before/after pair (the best is printed)")
+    ap.add_argument("--pairs", type=int, default=5,
+                    help="interleaved runs of each before/after pair (the median of each side is printed, and the "
+                         "median and range of the K paired ratios)")
     ap.add_argument("--only", help="run only the rows whose label matches this regular expression")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
@@ -513,12 +542,13 @@ def main():
         case6 = Case(str(six))
         steps, wc6 = case6.n_steps, [int(c) for c in case6.wheel_counts]
         print(f"scenario {six.name}: {steps} steps per run; {os.cpu_count()} cores; "
-              f"load average {os.getloadavg()[0]:.2f} at start")
+              f"load average {os.getloadavg()[0]:.2f} at start; before/after pairs: {args.pairs} interleaved runs each, "
+              f"medians printed")
         print(f"{'':82s} {'steps/s':>8s}   cpu us/step: bridge, per vehicle, all processes")
-        rows = []
         vs = lambda k: f"{k} vehicle{'s' * (k > 1)}"  # noqa: E731
         before = "    before: the same nodes on the wait-set loop"
         after = "    after: the same nodes started the same way (lockstep.Loop)"
+        fns, order = {}, []
         for label, fn in [
             ("physics only, 1 vehicle (no messages)", lambda: physics_only(one)),
             ("physics only, 6 vehicles (no messages)", lambda: physics_only(six)),
@@ -544,25 +574,8 @@ def main():
              for k in (1, 6) for d, label in DRIVERS.items()]:
             if args.only and not re.search(args.only, label):
                 continue
-            try:
-                best = max((fn() for _ in range(args.repeat)), key=lambda r: r[0])
-            except Exception as e:          # one failed row must not lose the others
-                print(f"{label:82s}   failed: {type(e).__name__}: {str(e)[-300:]}", flush=True)
-                rows.append((label, float("nan")))
-                continue
-            rows.append((label, best[0]))
-            cpu = "  ".join("    -" if c is None else f"{c:5.0f}" for c in best[1:])
-            print(f"{label:82s} {best[0]:8.0f}   {cpu}", flush=True)
-        r = dict(rows)
-        ratio = lambda a, b: r.get(a, float("nan")) / r.get(b, float("nan"))  # noqa: E731
-        if not args.only:
-            print(f"\nratio to the naive baseline, coupled: 1 vehicle "
-                  f"{ratio('(1) bridge_sim, 1 vehicle process', '    naive spin_once baseline, 1 vehicle process'):.2f}x, "
-                  f"6 vehicles {ratio('(2) bridge_sim, 6 vehicle processes', '    naive spin_once baseline, 6 vehicle processes'):.2f}x; "
-                  f"transport only: 1 vehicle "
-                  f"{ratio('transport only: bridge_sim nodes, 1 vehicle process', '    transport only: naive baseline, 1 vehicle'):.2f}x, "
-                  f"6 vehicles "
-                  f"{ratio('transport only: bridge_sim nodes, 6 vehicle processes', '    transport only: naive baseline, 6 vehicles'):.2f}x")
+            fns[label] = fn
+            order.append(label)
         pairs = [(f"{after}, 1 vehicle process", f"{before}, 1 vehicle process"),
                  (f"{after}, 6 vehicle processes", f"{before}, 6 vehicle processes"),
                  ("(3) bridge_sim, 6 vehicles composed (1 process)", f"{before}, 6 vehicles composed"),
@@ -572,10 +585,51 @@ def main():
                   "    transport only: nodes on the wait-set loop (before), 6")]
         pairs += [(f"raw lockstep messages, {DRIVERS[d]}, {vs(k)}", f"raw lockstep messages, {DRIVERS['waitset']}, {vs(k)}")
                   for k in (1, 6) for d in ("loop", "single", "events")]
-        print("\nsteps/s against the wait-set loop of before (same run):")
+        # A row is run with its before row, interleaved, when both are selected (the raw wait-set row
+        # is the before of three: it is run with the lockstep.Loop one).
+        pair_of = {}
         for new, base in pairs:
-            if new in r and base in r:
-                print(f"  {new.strip()}: {ratio(new, base):.2f}x")
+            if new in fns and base in fns and base not in pair_of:
+                pair_of[base] = pair_of[new] = (new, base)
+        r, paired, done = {}, {}, set()
+        for label in order:
+            if label in done:
+                continue
+            try:
+                if label in pair_of:
+                    new, base = pair_of[label]
+                    b, a = _run_pair(fns[base], fns[new], args.pairs)
+                    for lab, runs in ((base, b), (new, a)):
+                        med = [_median([x[c] for x in runs]) if runs[0][c] is not None else None for c in range(4)]
+                        r[lab] = med[0]
+                        _print_row(lab, med)
+                        done.add(lab)
+                    paired[new] = [x[0] / y[0] for x, y in zip(a, b)]
+                    continue
+                best = max((fns[label]() for _ in range(args.repeat)), key=lambda x: x[0])
+            except Exception as e:          # one failed row must not lose the others
+                print(f"{label:82s}   failed: {type(e).__name__}: {str(e)[-300:]}", flush=True)
+                r[label] = float("nan")
+                continue
+            r[label] = best[0]
+            _print_row(label, best)
+        ratio = lambda a, b: r.get(a, float("nan")) / r.get(b, float("nan"))  # noqa: E731
+        if not args.only:
+            print(f"\nratio to the naive baseline, coupled: 1 vehicle "
+                  f"{ratio('(1) bridge_sim, 1 vehicle process', '    naive spin_once baseline, 1 vehicle process'):.2f}x, "
+                  f"6 vehicles {ratio('(2) bridge_sim, 6 vehicle processes', '    naive spin_once baseline, 6 vehicle processes'):.2f}x; "
+                  f"transport only: 1 vehicle "
+                  f"{ratio('transport only: bridge_sim nodes, 1 vehicle process', '    transport only: naive baseline, 1 vehicle'):.2f}x, "
+                  f"6 vehicles "
+                  f"{ratio('transport only: bridge_sim nodes, 6 vehicle processes', '    transport only: naive baseline, 6 vehicles'):.2f}x")
+        print("\nsteps/s against the wait-set loop of before (same run; paired: the median and range of the "
+              "interleaved runs' ratios):")
+        for new, base in pairs:
+            if new in paired:
+                q = sorted(paired[new])
+                print(f"  {new.strip()}: {_median(q):.2f}x (pairs {q[0]:.2f}-{q[-1]:.2f}, n={len(q)})")
+            elif new in r and base in r:
+                print(f"  {new.strip()}: {ratio(new, base):.2f}x (medians)")
         print(f"load average {os.getloadavg()[0]:.2f} at the end (other work on the machine slows every figure)")
 
 
