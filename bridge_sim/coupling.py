@@ -379,8 +379,7 @@ class Recorder:
         """Record step n of the cases `rows` (default: all), whose DOF states are D."""
         if rows is None:
             rows = self._all
-        if not (D.dtype == np.float64 and D.flags.c_contiguous):
-            D = np.ascontiguousarray(D, float)
+        D = np.ascontiguousarray(D, float)          # no copy when it already is
         out = self._out[:D.shape[0]]
         _respond_envelope(D, *self._map, out, np.asarray(active, bool), np.asarray(rows, np.int64), self.env_max,
                           self.env_min)

@@ -155,11 +155,16 @@ def _status(spec, used, m, widest=None, speed_text=str):
     return text
 
 
+def _speed_texts(samples, su):
+    """Each sample speed as the report writes it ('40 mph'), by speed index."""
+    return [f"{num(to_unit(v, 'speed', su))} {su}" for v in samples.speeds]
+
+
 def _impact_md(scenario, samples, stats, used, model, items, selected, limits_pct, units):
     su = units["speed"]
     msel = selected[0]
     spec = scenario.realisations
-    heads = [f"{num(to_unit(v, 'speed', su))} {su}" for v in samples.speeds]
+    heads = _speed_texts(samples, su)
     md = [f"# {scenario.name}", "", "Impact statistics over realisations of the track irregularity.", "",
           f"Bridge: {scenario.bridge.name}. Impact in % (the larger of the two signs', §5) over track-irregularity "
           f"realisations (base seed {spec.seed}); percentiles with their {spec.confidence:.0%} distribution-free "
@@ -167,8 +172,7 @@ def _impact_md(scenario, samples, stats, used, model, items, selected, limits_pc
           f"P(> AREMA): fraction of realisations above the member's AREMA limit, Clopper–Pearson interval.", ""]
     for m, name in zip(sorted(stats), samples.models):
         st = stats[m]
-        md += [f"## {name}", "", _status(spec, used, m, widest_interval(st, model, selected),
-                                         lambda k: heads[k]) + ".", ""]
+        md += [f"## {name}", "", _status(spec, used, m, widest_interval(st, model, selected), heads.__getitem__) + ".", ""]
         for ic, icn in enumerate(samples.ics):
             md += [f"### initial condition: {icn}", "", "Speed of the largest 95th percentile per kind of member:", ""]
             for kind in kinds_of(model, msel):
@@ -225,6 +229,7 @@ def _table7(out_dir, scenario, samples, stats, used, model, selected, limits_pct
     su = units["speed"]
     msel = selected[0]
     spec = scenario.realisations
+    heads = _speed_texts(samples, su)
     md = ["# Table 7, probabilistic. Impact percentages over track-irregularity realisations beside the AREMA limits", "",
           f"{scenario.bridge.name} — {scenario.name}", ""]
     with results.atomic(Path(out_dir) / "table7_probabilistic.csv", newline="") as f:
@@ -233,9 +238,8 @@ def _table7(out_dir, scenario, samples, stats, used, model, selected, limits_pct
                     "p_exceed_arema [-]", "p_exceed_lo [-]", "p_exceed_hi [-]", "test_max_impact [%]", "member",
                     f"speed [{su}]", "initial_condition", "realisations [-]", "p95_main_sign [%]", "main_sign_member"])
         for m, name in zip(sorted(stats), samples.models):
-            at = lambda k: f"{num(to_unit(samples.speeds[k], 'speed', su))} {su}"     # noqa: E731
             md += [f"## {name}", "", _status(spec, used, m, widest_interval(stats[m], model, selected),
-                                             at) + ".", "",
+                                             heads.__getitem__) + ".", "",
                    f"| MEMBER | MEAN IMPACT - PERCENT | 95TH PERCENTILE IMPACT - PERCENT [{spec.confidence:.0%} CI] | "
                    "TOTAL AREMA SPECIFICATION IMPACT - PERCENT | P(IMPACT > AREMA) | MAXIMUM TEST (RECORDED) IMPACT - PERCENT "
                    "| WHERE | n | 95TH PERCENTILE, MAIN SIGN ONLY |", "|---|---|---|---|---|---|---|---|---|"]
@@ -246,14 +250,12 @@ def _table7(out_dir, scenario, samples, stats, used, model, selected, limits_pct
                     w.writerow([name, kind] + [""] * 4 + [full(lim)] + [""] * 3 + [full(test) if test is not None else ""] + [""] * 6)
                     continue
                 mp, mi, mk = main_sign_worst(stats[m], [j for j in msel if model.member_kinds[j] == kind])
-                main_txt = (f"{fmt(mp)} (member {model.member_ids[mi]}, {num(to_unit(samples.speeds[mk], 'speed', su))} {su})"
-                            if mi is not None else DASH)
+                main_txt = f"{fmt(mp)} (member {model.member_ids[mi]}, {heads[mk]})" if mi is not None else DASH
                 s = c[0]
-                speed = f"{num(to_unit(samples.speeds[k], 'speed', su))} {su}"
                 md.append(f"| {KIND_NAMES.get(kind, kind).upper()} | {fmt(s['mean'][i])} | "
                           f"{_ci(s['p95'][i], s['p95_lo'][i], s['p95_hi'][i])} | {lim:.1f} | "
                           f"{_prob(s['exceed'][i], s['exceed_lo'][i], s['exceed_hi'][i])} | {tested} | "
-                          f"member {model.member_ids[i]}, {speed}, {samples.ics[ic]} | {c[4]} | {main_txt} |")
+                          f"member {model.member_ids[i]}, {heads[k]}, {samples.ics[ic]} | {c[4]} | {main_txt} |")
                 w.writerow([name, kind, full(s["mean"][i]), full(s["p95"][i]), full(s["p95_lo"][i]), full(s["p95_hi"][i]),
                             full(lim), full(s["exceed"][i]), full(s["exceed_lo"][i]), full(s["exceed_hi"][i]),
                             full(test) if test is not None else "", model.member_ids[i],

@@ -12,6 +12,7 @@ track profile, so a batch holds realisations of one model (montecarlo.apply), ea
 """
 import collections
 import ctypes
+import functools
 import os
 import pickle
 import signal
@@ -132,20 +133,18 @@ def run_batch(scenario_path, cases, overrides=None, history_dir=None, history_fo
     return out
 
 
-_MODELS = collections.OrderedDict()     # this worker's bridge models, by what builds them: batches reuse them
-_KEEP_MODELS = 4
-
-
 def _model(scenario):
     """The BridgeModel of the scenario's bridge, condensation and damping, built once per worker
-    process (building it costs about as much as a few hundred steps, paid by every batch before)."""
+    process (building it costs about as much as a few hundred steps, paid by every batch before):
+    keyed by the pickled specs, so equal specs from separately loaded scenarios share it."""
+    return _model_of(pickle.dumps((scenario.bridge, scenario.solver.condense, scenario.damping)))
+
+
+@functools.lru_cache(maxsize=4)
+def _model_of(specs):
     from .bridge import BridgeModel
-    key = pickle.dumps((scenario.bridge, scenario.solver.condense, scenario.damping))
-    if key not in _MODELS:
-        _MODELS[key] = BridgeModel(scenario.bridge, condense=scenario.solver.condense, damping=scenario.damping)
-        while len(_MODELS) > _KEEP_MODELS:
-            _MODELS.popitem(last=False)
-    return _MODELS[key]
+    bridge, condense, damping = pickle.loads(specs)
+    return BridgeModel(bridge, condense=condense, damping=damping)
 
 
 def apply_overrides(scenario, overrides):

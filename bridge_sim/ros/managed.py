@@ -103,14 +103,12 @@ class PeerLifecycle:
     def __init__(self, node, peer):
         from lifecycle_msgs.msg import TransitionEvent
         self.active = True
-        self.label = ""
         # rcl_lifecycle's publisher: reliable, keep last 10, volatile (rmw_qos_profile_default)
         self.sub = node.create_subscription(TransitionEvent, f"{peer}/transition_event", self._on_event, 10)
 
     def _on_event(self, msg):
         from lifecycle_msgs.msg import State
         self.active = msg.goal_state.id == State.PRIMARY_STATE_ACTIVE
-        self.label = msg.goal_state.label
 
 
 class ManagedNode(LifecycleNode):

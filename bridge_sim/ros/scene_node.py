@@ -27,6 +27,7 @@ the lockstep back (one starved of CPU loses the oldest: their frames are dropped
 the endpoints, it draws only while active, cleanup forgets the run; ``autostart`` (default true)
 configures and activates it at start-up. It ends after the final step (BridgeModel.n_steps).
 """
+import functools
 import math
 import struct
 import sys
@@ -163,7 +164,7 @@ class SceneNode(ManagedNode):
     def _on_state(self, buf):
         """A VehicleState, raw: only its step and vehicle are read, unless its step is a frame step
         (or the vehicle's travel direction is still to be learned)."""
-        got = _head(buf, with_id=True)
+        got = _head(buf, self._State, with_id=True)
         if not self.active or self.model is None or self.done or got is None or got[1] not in self.vehicle_index:
             return
         n, v = got[0], self.vehicle_index[got[1]]
@@ -189,7 +190,7 @@ class SceneNode(ManagedNode):
     def _on_response(self, buf):
         """A BridgeResponse, raw: only its step is read, unless it is a frame's."""
         m = self.model
-        got = _head(buf)
+        got = _head(buf, self._Response)
         if m is None or self.done or not self.active or got is None:
             return
         n = got[0]
@@ -339,24 +340,28 @@ class SceneNode(ManagedNode):
         return self.error
 
 
-_U32, _U64 = struct.Struct("<I").unpack_from, struct.Struct("<Q").unpack_from
+_U64 = struct.Struct("<Q").unpack_from
 
 
-def _head(buf, with_id=False):
-    """(step, vehicle_id or None) of a raw BridgeResponse / VehicleState (std_msgs/Header, then
-    uint64 step, then in a VehicleState string vehicle_id), read from the CDR bytes (cdr.py: XCDR1,
-    little endian, aligned from the end of the 4-byte encapsulation); None if it is not that."""
+@functools.lru_cache(maxsize=None)
+def _head_plan(cls, last):
+    """The first fields of ``cls``'s CDR layout (cdr.plan), up to and including ``last``."""
+    fields = cdr.plan(cls)
+    return fields[:[f[1] for f in fields].index(last) + 1]
+
+
+def _head(buf, cls, with_id=False):
+    """(step, vehicle_id or None) of a raw BridgeResponse / VehicleState (``cls``), from its first
+    fields only (cdr.walk over the header, step and, in a VehicleState, vehicle_id); None if the
+    bytes are not that."""
     try:
-        if bytes(buf[:2]) != cdr.CDR_LE:
-            return None
-        body = 12 + _U32(buf, 12)[0]            # end of header.frame_id, counted from the body's start
-        at = 4 + body + (-body % 8)
-        step = _U64(buf, at)[0]
+        f = cdr.walk(buf, _head_plan(cls, "vehicle_id" if with_id else "step"))
+        step = _U64(buf, f["step"][0])[0]
         if not with_id:
             return step, None
-        k = _U32(buf, at + 8)[0]
-        return step, bytes(buf[at + 12:at + 11 + k]).decode()
-    except (struct.error, UnicodeDecodeError):
+        o, k = f["vehicle_id"]
+        return step, bytes(buf[o:o + k]).decode()
+    except (ValueError, struct.error, UnicodeDecodeError):
         return None
 
 
