@@ -49,6 +49,11 @@ class _Pools:
         self.lock = threading.Lock()
         self.pools = set()
         self.stop = threading.Event()
+        # Held while a finished or failed case is reported (on_entry writes the tables): kill()
+        # waits for a report in progress, and every later one sees the stop, so nothing is written
+        # into tables the caller closes after the interruption. Reentrant: the serial path reports
+        # on the main thread, where SIGINT may interrupt a report.
+        self.reporting = threading.RLock()
 
     def new(self):
         pool = ProcessPoolExecutor(max_workers=1, initializer=_worker_init)
@@ -62,8 +67,10 @@ class _Pools:
         pool.shutdown(wait=not self.stop.is_set(), cancel_futures=True)
 
     def kill(self):
-        """Stop every worker now (SIGKILL: a worker mid-write leaves only its temporary file)."""
-        self.stop.set()
+        """Stop every worker now (SIGKILL: a worker mid-write leaves only its temporary file); once
+        it returns, no case is reported any more."""
+        with self.reporting:
+            self.stop.set()
         with self.lock:
             pools = list(self.pools)
         for pool in pools:
@@ -176,23 +183,25 @@ def sweep(scenario, scenario_path, workers=None, scheduler=None, batch_size=None
     pools = _Pools()
 
     def done(out):
-        if pools.stop.is_set():
-            return
-        for key, r in out:
-            entries[key]["result"] = r
-            if on_entry is not None:
-                on_entry(entries[key])
-        bar.update(len(out))
+        with pools.reporting:
+            if pools.stop.is_set():
+                return
+            for key, r in out:
+                entries[key]["result"] = r
+                if on_entry is not None:
+                    on_entry(entries[key])
+            bar.update(len(out))
 
     def fail(key, exc):
-        if pools.stop.is_set():
-            return
-        entries[key]["error"] = _describe(exc)
-        if on_entry is not None:
-            on_entry(entries[key])
-        bar.update(1)
-        if progress:
-            bar.write(f"case {entries[key]['label']} / {entries[key]['ic']} failed: {_describe(exc)}")
+        with pools.reporting:
+            if pools.stop.is_set():
+                return
+            entries[key]["error"] = _describe(exc)
+            if on_entry is not None:
+                on_entry(entries[key])
+            bar.update(1)
+            if progress:
+                bar.write(f"case {entries[key]['label']} / {entries[key]['ic']} failed: {_describe(exc)}")
 
     try:
         if scheduler:
