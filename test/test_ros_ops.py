@@ -377,6 +377,11 @@ def test_nodes_die_with_a_killed_launcher_and_keep_the_domain_reserved(tmp_path)
             assert _locked(domain), "the domain was released while nodes still run on it"
             time.sleep(0.02)
         assert _procs_in(out) == []                      # every node died with the launcher
+        # An exiting process lets go of its working directory (what _procs_in reads) before the
+        # kernel's deferred close of its files drops its lock: allow that moment, at most 5 s.
+        end = time.monotonic() + 5
+        while _locked(domain) and time.monotonic() < end:
+            time.sleep(0.02)
         assert not _locked(domain)                       # and the domain went with the last one
     finally:
         for pid in _procs_in(out):
