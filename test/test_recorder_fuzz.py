@@ -182,3 +182,47 @@ def _equal(a, b):
         return True
     except AssertionError:
         return False
+
+
+def test_a_malformed_message_held_before_the_run_time_is_counted_alone(tmp_path):
+    """A diagnostics message (a type whose stamps the recorder does not own) that comes before the
+    run's simulated time is known is held until a bridge_sim message gives that time. When one held
+    message then proves malformed, it alone is counted as not recorded, on its own topic: the
+    message that gave the time and the other held messages are recorded, each once."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.duration import Duration
+    from rosbags.highlevel import AnyReader
+
+    from bridge_sim.ros import cdr
+    out = tmp_path / "bag"
+    proc = T._recorder(tmp_path, out, ["-p", "end_linger:=0.3", "-p", "end_timeout:=2.0"])
+    feeder = T.Feeder()
+    early = feeder.node.create_publisher(DiagnosticArray, "/diagnostics", T.qos_of("/diagnostics"))
+    diag = next(m for t, m, _ in feeder.msgs if t == "/diagnostics")
+    try:
+        feeder.wait_matched()
+        assert T.mcap_io.wait_until(lambda: early.get_subscription_count() > 0, 30)
+        early.publish(bytes([0x55]) + bytes(40))          # not CDR: held, then refused
+        early.publish(cdr.serialize(diag))                # held, then recorded
+        assert early.wait_for_all_acked(Duration(seconds=10))
+        for topic, msg, _ in feeder.msgs:                 # the run: its model first gives the time
+            feeder.pubs[topic].publish(msg)
+        for p in feeder.pubs.values():
+            assert p.wait_for_all_acked(Duration(seconds=20))
+        code = proc.wait(60)
+    finally:
+        feeder.close()
+        T._stop(proc, signal.SIGKILL, 5)
+    log = (tmp_path / "recorder.log").read_text()
+    assert code == 0, log
+    custom = yaml.safe_load((out / "metadata.yaml").read_text())["rosbag2_bagfile_information"]["custom_data"]
+    refused = {k: int(v) for k, v in custom.items() if k.startswith("bridge_sim.not_recorded.")}
+    assert refused == {"bridge_sim.not_recorded./diagnostics.malformed": 1}, log
+    assert custom["bridge_sim.not_recorded"] == "1"
+    with AnyReader([out]) as r:
+        counts = {c.topic: c.msgcount for c in r.connections}
+    legit = {}
+    for t, _, _ in feeder.msgs:
+        legit[t] = legit.get(t, 0) + 1
+    legit["/diagnostics"] += 1
+    assert counts == legit

@@ -256,9 +256,18 @@ class RecorderNode(ManagedNode):
     def _on_message(self, full, data):
         if self.done:
             return
+        self._guarded(full, self._record, full, data)
+        if self._early and self._have_sim:
+            self._write_early()
+
+    def _guarded(self, full, record, *args):
+        """Run ``record(*args)`` for one message on ``full``. A fault of that message is counted
+        against it alone and recording goes on; a fault of the file ends the recording."""
         try:
-            self._record(full, data)
+            record(*args)
         except OSError as e:                        # the file itself: nothing more can be recorded
+            if self.done:                           # already closing: the caller reports it
+                raise
             self.fail(f"cannot write to {self.writer.path}: {e}")
         except Exception as e:                      # this message only: count it, keep recording
             kind = MALFORMED if isinstance(e, bag_writer.NotCdr) else type(e).__name__
@@ -273,9 +282,7 @@ class RecorderNode(ManagedNode):
             # given yet (messages arrive in wire order, not topic order): hold it until one does.
             self._early.append((full, data, cls))
         else:
-            self.writer.write(full, data, log_time=self._log_time(full, data, cls))
-            if self._early and self._have_sim:
-                self._write_early()
+            self._write(full, data, cls)
         self._last_msg = time.monotonic()
         if full == self.model_topic and self.n_steps == 0 and self.final_step is None:
             self.final_step = int(cdr.decode(data, cls).n_steps)      # the run's own model: the first one
@@ -293,10 +300,17 @@ class RecorderNode(ManagedNode):
             self.get_logger().info(f"final step {self.last_step} recorded; closing after {self.end_linger:g} s of quiet "
                                    f"once the run's nodes are gone (at most {self.end_timeout:g} s of quiet)")
 
+    def _write(self, full, data, cls):
+        self.writer.write(full, data, log_time=self._log_time(full, data, cls))
+
     def _write_early(self):
+        """Write the held messages, each on its own: a malformed one is counted against its own
+        topic, and the others are still written."""
         early, self._early = self._early, []
         for full, data, cls in early:
-            self.writer.write(full, data, log_time=self._log_time(full, data, cls))
+            self._guarded(full, self._write, full, data, cls)
+            if self.writer.closed:                  # the file failed: nothing more can be written
+                break
 
     def _log_time(self, full, data, cls):
         """The message's stamp if it passes the check (see the module docstring), else the recorder's
