@@ -30,7 +30,7 @@ class Feeder:
         self.ref, self.rng = ref, np.random.default_rng(seed)
         self.sent = {name: [] for name, _, _ in SENSORS}        # (step, value, twin value)
         self.pending = []
-        self.node = self.pub = None
+        self.node = self.pub = self.gate = None
 
     def make(self, ctx, ns, cli_args):
         import rclpy
@@ -61,9 +61,25 @@ class Feeder:
     def flush(self, *_):
         # only once the monitor and the recorder have matched, so that neither misses a reading
         if self.pub is not None and self.pub.get_subscription_count() >= 2:
+            self.open_gate()
             for m in self.pending:
                 self.pub.publish(m)
             self.pending.clear()
+
+    def open_gate(self):
+        """The bridge waits for a node "feeder_gate" to subscribe to its responses (wait_for_nodes),
+        and it appears only now: the run starts once both subscribers of the readings have matched,
+        however long their discovery takes. (Otherwise a short run can end before they match: the
+        monitor, having had no reading by its final step, would not wait for late ones.)"""
+        if self.gate is None:
+            import rclpy
+            from bridge_sim_msgs.msg import BridgeResponse
+            from rclpy.qos import QoSProfile, ReliabilityPolicy
+            self.gate = rclpy.create_node("feeder_gate", context=self.node.context,
+                                          namespace=self.node.get_namespace(), start_parameter_services=False)
+            # best effort, keep last 1: never spun, it holds no more than one response
+            self.gate.create_subscription(BridgeResponse, topics.BRIDGE_RESPONSE, lambda _: None,
+                                          QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
 
 
 @pytest.fixture(scope="module")
@@ -74,7 +90,7 @@ def run(tmp_path_factory):
     feeder = Feeder(ref)
     out = tmp / "run"
     system = launcher.RosSystem(str(scenario), SPEED, "bounce_roll", out,
-                                bridge_params={"wait_for_nodes": [launcher.COLLECTOR, "feeder"]})
+                                bridge_params={"wait_for_nodes": [launcher.COLLECTOR, "feeder", "feeder_gate"]})
     try:
         system._init_local()
         system.add_node(feeder.make)
@@ -82,6 +98,8 @@ def run(tmp_path_factory):
         from rclpy.duration import Duration
         feeder.pub.wait_for_all_acked(Duration(seconds=10))
     finally:
+        if feeder.gate is not None:
+            feeder.gate.destroy_node()
         system.close()
     return out, mcap_io.BagReader(out / launcher.RECORDING), feeder, ref
 
@@ -96,6 +114,9 @@ def test_every_reading_reached_the_monitor_and_the_recording(run):
     assert list(last.sensors) == [s[0] for s in SENSORS] and list(last.readings) == [n_readings] * 3
     assert list(last.quantities) == [s[1] for s in SENSORS] and list(last.ids) == [s[2] for s in SENSORS]
     assert last.model_hash == model.model_hash
+    # the monitor's log says what it took, once no late reading came
+    log = (out / "logs" / "monitor.log").read_text()
+    assert f"{3 * n_readings} measured readings from 3 sensors (0 rejected)" in log.splitlines()[-1], log
 
 
 def test_envelopes_impacts_and_residuals(run):

@@ -74,6 +74,13 @@ class MeasuredInput:
                 if self.refresh_levels():
                     self.node.publish_diagnostics()
 
+    def summary(self):
+        """'N measured readings from K sensors (R rejected)', or '' if none came."""
+        n = sum(sensor.readings for sensor in self.core.sensors.values())
+        if not n and not self.core.rejected:
+            return ""
+        return f"{n} measured readings from {len(self.core.sensors)} sensors ({self.core.rejected} rejected)"
+
     def twin(self, t_ns, deflection, force):
         """One twin step; True if a sensor's alarm level rose (the caller publishes diagnostics)."""
         self.core.twin(t_ns, deflection, force)

@@ -338,8 +338,9 @@ class MonitorNode(ManagedNode):
         self.ended = True
         self.publish_diagnostics()
         path = self.write_csv()
+        measured = self.measured.summary()
         self.get_logger().info(f"final step {self.step}: {self.published} envelopes published"
-                               + (f", {path} written" if path else ""))
+                               + (f", {path} written" if path else "") + (f"; so far {measured}" if measured else ""))
         self.measured.ended()
         if self.exit_at_end:
             self.done = not self.measured.lingers()
@@ -351,6 +352,7 @@ class MonitorNode(ManagedNode):
         if self.ended and self.exit_at_end and not self.done and not self.measured.lingers():
             self.measured.publish(self.step, self.stamp, self.model_hash)
             self.publish_diagnostics()
+            self.get_logger().info(f"no late readings for {self.measured.linger:g} s: {self.measured.summary()}")
             self.done = True
 
     def fail(self, text):
