@@ -94,6 +94,14 @@ def test_recorder_records_through_garbage_and_hostile_messages(tmp_path):
     sent = {t: 0 for t in noise}
     broken_sent = {t: 0 for t in noise}
     hostile = []                                       # (topic, message) published as messages
+    # A latched writer keeps only its last message (keep-last 1): the next one would replace it
+    # before it is delivered, so each is acknowledged before the next goes (else it is lost on the way).
+    one_deep = {t for t in noise if T.qos_of(t).depth == 1}
+
+    def send(topic, msg):
+        noise[topic].publish(msg)
+        if topic in one_deep:
+            assert noise[topic].wait_for_all_acked(Duration(seconds=20))
     try:
         feeder.wait_matched()
         assert T.mcap_io.wait_until(lambda: all(p.get_subscription_count() > 0 for p in noise.values()), 30)
@@ -109,11 +117,11 @@ def test_recorder_records_through_garbage_and_hostile_messages(tmp_path):
             for topic, msg in dict(items, **{model[0]: model[1]}).items():    # one of each type per step
                 broken, random = _garbage(cdr.serialize(msg), rng, 12 if topic == "/clock" else None)
                 for i, data in enumerate(broken + random):
-                    noise[topic].publish(data)
+                    send(topic, data)
                     sent[topic] += 1
                     broken_sent[topic] += i < len(broken)
                 h = _hostile(type(msg), rng, HUGE if k == 1 else 0)
-                noise[topic].publish(h)
+                send(topic, h)
                 hostile.append((topic, h))
                 sent[topic] += 1
             for topic, msg in items:
