@@ -234,3 +234,46 @@ def test_a_malformed_message_held_before_the_run_time_is_counted_alone(tmp_path)
         legit[t] = legit.get(t, 0) + 1
     legit["/diagnostics"] += 1
     assert counts == legit
+
+
+def test_a_response_beyond_the_final_step_before_the_model_does_not_end_the_recording(tmp_path):
+    """A BridgeResponse with step 2^64 - 1 that is taken before the run's model (which gives the
+    final step) is not believed once the model comes: the recorder neither ends at once nor closes
+    in a pause of the run longer than end_timeout, and records the whole run."""
+    import time
+
+    from rclpy.duration import Duration
+    from rosbags.highlevel import AnyReader
+    proc = T._recorder(tmp_path, tmp_path / "bag", ["-p", "end_linger:=0.3", "-p", "end_timeout:=2.0"])
+    feeder = T.Feeder()
+    resp = next(m for t, m, _ in feeder.msgs if t == "/bridge_response")
+    bad = type(resp)(step=2 ** 64 - 1)
+    bad.header.stamp = resp.header.stamp
+    try:
+        feeder.wait_matched()
+        time.sleep(1.0)                                   # the recorder is spinning by now
+        feeder.pubs["/bridge_response"].publish(bad)
+        assert feeder.pubs["/bridge_response"].wait_for_all_acked(Duration(seconds=10))
+        model = feeder.msgs[0]
+        feeder.pubs[model[0]].publish(model[1])
+        assert feeder.pubs[model[0]].wait_for_all_acked(Duration(seconds=10))
+        time.sleep(3.0)                                   # a pause of the run, longer than end_timeout
+        assert proc.poll() is None, (tmp_path / "recorder.log").read_text()
+        for topic, msg, _ in feeder.msgs[1:]:
+            feeder.pubs[topic].publish(msg)
+        for p in feeder.pubs.values():
+            assert p.wait_for_all_acked(Duration(seconds=20))
+        code = proc.wait(60)
+    finally:
+        feeder.close()
+        T._stop(proc, signal.SIGKILL, 5)
+    log = (tmp_path / "recorder.log").read_text()
+    assert code == 0, log
+    assert f"final step {T.N_STEPS - 1} recorded" in log and str(2 ** 64 - 1) not in log, log
+    with AnyReader([tmp_path / "bag"]) as r:
+        counts = {c.topic: c.msgcount for c in r.connections}
+    legit = {}
+    for t, _, _ in feeder.msgs:
+        legit[t] = legit.get(t, 0) + 1
+    legit["/bridge_response"] += 1
+    assert counts == legit

@@ -163,6 +163,7 @@ class RecorderNode(ManagedNode):
         self.final_step = None if self.n_steps < 0 else (self.n_steps or None)
         self.ended = False               # final step seen
         self.last_step = None            # of the latest BridgeResponse
+        self._steps_unchecked = []       # BridgeResponse steps seen before the final step was known
         self.done = False                # file closed
         self.error = None
         self.not_recorded = {}           # (topic, reason kind) -> messages refused
@@ -286,9 +287,19 @@ class RecorderNode(ManagedNode):
         self._last_msg = time.monotonic()
         if full == self.model_topic and self.n_steps == 0 and self.final_step is None:
             self.final_step = int(cdr.decode(data, cls).n_steps)      # the run's own model: the first one
+            # Responses that came first (messages taken before this node's executor ran are handed
+            # out subscription by subscription, not in arrival order) are judged only now: one with
+            # a step beyond the run's final step must not end the recording.
+            valid = [k for k in self._steps_unchecked if 0 <= k <= self.final_step]
+            self.last_step = valid[-1] if valid else None
+            self._steps_unchecked = []
         elif full == self.resp_topic:
             step = int(messages.decode(data, cls).step)               # the step only: no rclpy deserialization
-            if self.final_step is None or 0 <= step <= self.final_step:
+            if self.final_step is None:
+                if len(self._steps_unchecked) < EARLY_HOLD:
+                    self._steps_unchecked.append(step)
+                self.last_step = step
+            elif 0 <= step <= self.final_step:
                 self.last_step = step
             self.writer.end_step()
             self._last_flush = time.monotonic()
