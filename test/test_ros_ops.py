@@ -217,17 +217,36 @@ def _client_node(domain):
     return ctx, Node("lifecycle_test_client", context=ctx)
 
 
+# Services that only read: asking one again is harmless.
+QUERIES = ("get_state", "get_available_transitions", "list_parameters", "get_parameters", "describe_parameters",
+           "get_parameter_types")
+
+
 def _call(node, srv_type, name, request, timeout=30.0):
+    """One service call: its answer. One client per service and node, kept: rmw_fastrtps sends a
+    response only once the server has matched the client's response reader, and waits at most
+    100 ms for that, so on a loaded machine the first answer to a new client can be lost (a
+    known rmw limit, not the node's). A query is then asked again, up to three times within
+    ``timeout``; a change_state is asked once."""
     from rclpy.executors import SingleThreadedExecutor
-    cli = node.create_client(srv_type, name)
+    clients = node.__dict__.setdefault("_test_clients", {})
+    if name not in clients:
+        clients[name] = node.create_client(srv_type, name)
+    cli = clients[name]
     assert cli.wait_for_service(timeout_sec=timeout), f"{name} not available"
+    attempts = 3 if name.rsplit("/", 1)[-1] in QUERIES else 1
     ex = SingleThreadedExecutor(context=node.context)
     ex.add_node(node)
-    fut = cli.call_async(request)
-    ex.spin_until_future_complete(fut, timeout_sec=timeout)
-    ex.remove_node(node)
-    node.destroy_client(cli)
-    assert fut.done(), f"{name}: no answer within {timeout} s"
+    try:
+        for _ in range(attempts):
+            fut = cli.call_async(request)
+            ex.spin_until_future_complete(fut, timeout_sec=timeout / attempts)
+            if fut.done():
+                break
+            cli.remove_pending_request(fut)
+    finally:
+        ex.remove_node(node)
+    assert fut.done(), f"{name}: no answer within {timeout} s ({attempts} request(s))"
     return fut.result()
 
 
