@@ -192,6 +192,29 @@ def _equal(a, b):
         return False
 
 
+def _send_and_wait(proc, feeder, msgs):
+    """Publish ``msgs`` (topic, message, _) in order, wait for every acknowledgement, then for the
+    recorder to end by itself; its exit code."""
+    from rclpy.duration import Duration
+    for topic, msg, _ in msgs:
+        feeder.pubs[topic].publish(msg)
+    for p in feeder.pubs.values():
+        assert p.wait_for_all_acked(Duration(seconds=20))
+    return proc.wait(60)
+
+
+def _counts_are_the_run_and(out, feeder, extra_topic):
+    """The bag at ``out`` holds the run's messages and one more on ``extra_topic``, no other."""
+    from rosbags.highlevel import AnyReader
+    with AnyReader([out]) as r:
+        counts = {c.topic: c.msgcount for c in r.connections}
+    expected = {}
+    for t, _, _ in feeder.msgs:
+        expected[t] = expected.get(t, 0) + 1
+    expected[extra_topic] += 1
+    assert counts == expected
+
+
 def test_a_malformed_message_held_before_the_run_time_is_counted_alone(tmp_path):
     """A diagnostics message (a type whose stamps the recorder does not own) that comes before the
     run's simulated time is known is held until a bridge_sim message gives that time. When one held
@@ -199,7 +222,6 @@ def test_a_malformed_message_held_before_the_run_time_is_counted_alone(tmp_path)
     message that gave the time and the other held messages are recorded, each once."""
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.duration import Duration
-    from rosbags.highlevel import AnyReader
 
     from bridge_sim.ros import cdr
     out = tmp_path / "bag"
@@ -213,11 +235,7 @@ def test_a_malformed_message_held_before_the_run_time_is_counted_alone(tmp_path)
         early.publish(bytes([0x55]) + bytes(40))          # not CDR: held, then refused
         early.publish(cdr.serialize(diag))                # held, then recorded
         assert early.wait_for_all_acked(Duration(seconds=10))
-        for topic, msg, _ in feeder.msgs:                 # the run: its model first gives the time
-            feeder.pubs[topic].publish(msg)
-        for p in feeder.pubs.values():
-            assert p.wait_for_all_acked(Duration(seconds=20))
-        code = proc.wait(60)
+        code = _send_and_wait(proc, feeder, feeder.msgs)  # the run: its model first gives the time
     finally:
         feeder.close()
         T._stop(proc, signal.SIGKILL, 5)
@@ -227,13 +245,7 @@ def test_a_malformed_message_held_before_the_run_time_is_counted_alone(tmp_path)
     refused = {k: int(v) for k, v in custom.items() if k.startswith("bridge_sim.not_recorded.")}
     assert refused == {"bridge_sim.not_recorded./diagnostics.malformed": 1}, log
     assert custom["bridge_sim.not_recorded"] == "1"
-    with AnyReader([out]) as r:
-        counts = {c.topic: c.msgcount for c in r.connections}
-    legit = {}
-    for t, _, _ in feeder.msgs:
-        legit[t] = legit.get(t, 0) + 1
-    legit["/diagnostics"] += 1
-    assert counts == legit
+    _counts_are_the_run_and(out, feeder, "/diagnostics")
 
 
 def test_a_response_beyond_the_final_step_before_the_model_does_not_end_the_recording(tmp_path):
@@ -243,7 +255,6 @@ def test_a_response_beyond_the_final_step_before_the_model_does_not_end_the_reco
     import time
 
     from rclpy.duration import Duration
-    from rosbags.highlevel import AnyReader
     proc = T._recorder(tmp_path, tmp_path / "bag", ["-p", "end_linger:=0.3", "-p", "end_timeout:=2.0"])
     feeder = T.Feeder()
     resp = next(m for t, m, _ in feeder.msgs if t == "/bridge_response")
@@ -259,21 +270,11 @@ def test_a_response_beyond_the_final_step_before_the_model_does_not_end_the_reco
         assert feeder.pubs[model[0]].wait_for_all_acked(Duration(seconds=10))
         time.sleep(3.0)                                   # a pause of the run, longer than end_timeout
         assert proc.poll() is None, (tmp_path / "recorder.log").read_text()
-        for topic, msg, _ in feeder.msgs[1:]:
-            feeder.pubs[topic].publish(msg)
-        for p in feeder.pubs.values():
-            assert p.wait_for_all_acked(Duration(seconds=20))
-        code = proc.wait(60)
+        code = _send_and_wait(proc, feeder, feeder.msgs[1:])
     finally:
         feeder.close()
         T._stop(proc, signal.SIGKILL, 5)
     log = (tmp_path / "recorder.log").read_text()
     assert code == 0, log
     assert f"final step {T.N_STEPS - 1} recorded" in log and str(2 ** 64 - 1) not in log, log
-    with AnyReader([tmp_path / "bag"]) as r:
-        counts = {c.topic: c.msgcount for c in r.connections}
-    legit = {}
-    for t, _, _ in feeder.msgs:
-        legit[t] = legit.get(t, 0) + 1
-    legit["/bridge_response"] += 1
-    assert counts == legit
+    _counts_are_the_run_and(tmp_path / "bag", feeder, "/bridge_response")
