@@ -70,7 +70,10 @@ def checkout(tree, python):
         raise SystemExit(f"{tree}: no bench/lockstep.py there (give a bridge_sim checkout)")
     venv = tree / ".venv" / "bin" / "python"
     # absolute, not resolved: a venv's python is a symlink that must keep its own path
-    return os.path.abspath(python) if python else (str(venv) if venv.exists() else sys.executable), tree
+    python = os.path.abspath(python) if python else (str(venv) if venv.exists() else sys.executable)
+    if not os.access(python, os.X_OK):
+        raise SystemExit(f"{python}: no such interpreter (the Python of {tree})")
+    return python, tree
 
 
 def main():
@@ -91,11 +94,20 @@ def main():
     runs = {"this": [], "other": []}
     for i in range(a.pairs):
         order = ("other", "this") if i % 2 == 0 else ("this", "other")
-        if together:
-            procs = {name: start(*sides[name], cpus[k]) for k, name in enumerate(order)}
-            got = {name: result(procs[name], name) for name in order}
-        else:
-            got = {name: result(start(*sides[name], None), name) for name in order}
+        procs = {}
+        try:
+            if together:
+                procs = {name: start(*sides[name], cpus[k]) for k, name in enumerate(order)}
+                got = {name: result(procs[name], name) for name in order}
+            else:
+                got = {}
+                for name in order:
+                    procs[name] = start(*sides[name], None)
+                    got[name] = result(procs[name], name)
+        finally:                           # a failed or interrupted pair leaves no run behind
+            for p in procs.values():
+                if p.poll() is None:
+                    p.kill()
         for name in runs:
             runs[name].append(got[name])
         print(f"pair {i + 1:2d}: other {got['other']:6.0f} steps/s, this {got['this']:6.0f}, "
