@@ -29,7 +29,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 # One composed run of the tree given as argv[1]: bench/lockstep.py's own bridge_sim_run, so both
-# trees are measured by their own code; prints "ROW steps/s cpu_us_per_step".
+# trees are measured by their own code; prints "ROW steps/s" (the lockstep loop alone).
 CHILD = """
 import sys, tempfile
 from pathlib import Path
@@ -38,7 +38,7 @@ sys.path[:0] = [str(tree), str(tree / "bench")]
 import lockstep as bench
 with tempfile.TemporaryDirectory() as tmp:
     r = bench.bridge_sim_run(bench.SCENARIO, True, Path(tmp) / "out")
-print("ROW", r[0], r[3], flush=True)
+print("ROW", r[0], flush=True)
 """
 
 
