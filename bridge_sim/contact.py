@@ -160,9 +160,11 @@ class ContactMap:
         return idx, w
 
     @staticmethod
-    def kinematics_at_wheels(d, v, a, deck_dofs, idx, w):
-        """Eqs. (7)–(8): (w, ẇ, ẅ) at the wheels, each (S, n_w), from DOF states (S, n)."""
-        out = np.empty((3,) + idx.shape[:2])
+    def kinematics_at_wheels(d, v, a, deck_dofs, idx, w, out=None):
+        """Eqs. (7)–(8): (w, ẇ, ẅ) at the wheels, each (S, n_w), from DOF states (S, n); into
+        ``out`` (3, S, n_w) if given."""
+        if out is None:
+            out = np.empty((3,) + idx.shape[:2])
         _at_wheels_from_dofs(np.ascontiguousarray(d), np.ascontiguousarray(v), np.ascontiguousarray(a),
                              deck_dofs, idx, w, out)
         return out[0], out[1], out[2]

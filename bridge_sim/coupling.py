@@ -83,6 +83,7 @@ class BridgeComponent:
         dofs = model.deck_dofs if self.unsprung is not None else None
         self.integ = integrators.make(scheme, model.M, model.C, model.K, dt, moving_dofs=dofs)
         self.step_index = 0
+        self._kin = None                   # kinematics()'s buffer and its views
         zero = np.zeros((self.S, model.n))
         f0 = zero if initial_forces is None else self.loads(initial_forces, 0)
         d0 = zero if initial_forces is None else model.static(f0)
@@ -124,7 +125,10 @@ class BridgeComponent:
         cache = getattr(self, "_weights", None)
         if cache is None or cache[0] != n:
             shape = (self.S, self.layout.n_wheels, 4)
-            idx, w = np.empty(shape, np.int64), np.empty(shape)
+            if cache is not None and cache[1].shape == shape:
+                idx, w = cache[1], cache[2]    # overwritten: a step's weights are used within the step
+            else:
+                idx, w = np.empty(shape, np.int64), np.empty(shape)
             weights_at(self._x_start, self._direction, self.speeds, n * self.dt, self.contact.deck_x, self.contact.lam, idx, w)
             self._weights = cache = (n, idx, w)
         return cache[1], cache[2]
@@ -145,7 +149,13 @@ class BridgeComponent:
         n = self.step_index if self.integ.explicit else self.step_index + 1
         idx, w = self.weights(n)
         d, v, a = self.integ.kinematics(self.state)
-        return self.contact.kinematics_at_wheels(d, v, a, self.model.deck_dofs, idx, w)
+        # One buffer, overwritten every step (the step's users take them within the step), and
+        # the same three views of it: allocations a step cost the ROS nodes' hot path.
+        if self._kin is None or self._kin[0].shape != (3,) + idx.shape[:2]:
+            out = np.empty((3,) + idx.shape[:2])
+            self._kin = (out, (out[0], out[1], out[2]))
+        self.contact.kinematics_at_wheels(d, v, a, self.model.deck_dofs, idx, w, self._kin[0])
+        return self._kin[1]
 
     def step(self, forces):
         """Advance n -> n+1. Newmark takes the forces at n+1, central difference those at n."""
@@ -170,6 +180,7 @@ class BridgeComponent:
         self.S = self.speeds.size
         self.state = [x[mask] for x in self.state]
         self._weights = None
+        self._kin = None
 
 
 # ---------------------------------------------------------------- run set-up

@@ -104,6 +104,12 @@ class Exchange:
         self._kin = None
         self._limits = None if static_load is None else [
             np.ascontiguousarray(FORCE_BOUND * np.abs(np.asarray(static_load, float))[w]) for w in self.senders]
+        self._slots = self._sender_slots()
+
+    def _sender_slots(self):
+        """Each sender's columns of ``forces`` as a view where its wheels are a slice (made once: a
+        view a message cost the node system's hot path), else None (an index array: put copies)."""
+        return [self.forces[:, w] if isinstance(w, slice) else None for w in self.senders]
 
     # ------------------------------------------------------------ out: kinematics of step n
 
@@ -160,6 +166,8 @@ class Exchange:
                           f"{FORCE_BOUND:g} x the static wheel load (at most {float(lim.max()):.4g} N)")
         if self._whole:
             self.forces = forces
+        elif self._slots[sender] is not None:
+            self._slots[sender][...] = forces
         else:
             self.forces[:, self.senders[sender]] = forces
         self.got[sender] = True
@@ -209,6 +217,7 @@ class Exchange:
         if self.rails is not None:
             self.rails.keep(mask)
         self.forces = np.ascontiguousarray(self.forces[mask])
+        self._slots = self._sender_slots()
         self.n_steps = self.n_steps[mask]
         self.last = int(self.n_steps.max())
         if self._kin is not None:
@@ -258,6 +267,17 @@ class VehicleEnd:
             c.start(kinematics)
             return c.contact_force
         return c.contact_forces(kinematics)
+
+    def take_and_give(self, n, kinematics):
+        """:meth:`take` then, unless that was the last step, :meth:`give`, for a driver that needs
+        nothing in between (the state at n): (contact force at n, forces for n -> n+1 or None).
+        Without couplers both run as one call of the component (the same arithmetic)."""
+        if n == 0 or self.coupled or n >= self.last or n != self.step or self._kin is not None:
+            contact = self.take(n, kinematics)
+            return contact, (None if self.finished else self.give())
+        contact, forces = self.component.contact_forces_and_step(kinematics)
+        self.step = n + 1
+        return contact, forces
 
     @property
     def finished(self):

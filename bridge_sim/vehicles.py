@@ -256,6 +256,16 @@ def _complete_contact(sent, Mu, wdd, out, tensile):
     return now
 
 
+@njit(cache=True)
+def _contact_then_newmark_step(sent, Mu, contact, tensile, d, v, a, w, wd, wdd, dt, beta, gamma, Ainv, K, C, G, k, c,
+                               vehicle, static_force, force):
+    """_complete_contact, then _newmark_vehicles_step, in one compiled call: what
+    ``VehicleComponent.contact_forces`` and ``step`` do one after the other, on the same numbers."""
+    now = _complete_contact(sent, Mu, wdd, contact, tensile)
+    _newmark_vehicles_step(d, v, a, w, wd, wdd, dt, beta, gamma, Ainv, K, C, G, k, c, vehicle, static_force, force)
+    return now
+
+
 class VehicleComponent:
     """Integrates a set of vehicles (one, or all of them) for a batch of S cases.
 
@@ -298,6 +308,8 @@ class VehicleComponent:
             self._G = np.ascontiguousarray(fleet.G, float)
             self._static = np.ascontiguousarray(fleet.static_force, float)
             self._vehicle = np.ascontiguousarray(fleet.vehicle, np.int64)
+            self._newmark_constants = (dt, self.integ.beta, self.integ.gamma, self._Ainv, self._K, self._C, self._G,
+                                       fleet.k, fleet.c, self._vehicle, self._static)
             self._warm_up()
         self.couplers = self.part = None       # the whole fleet's coupler solve, and this component's side of it
         wc = whole_fleet.couplers
@@ -317,6 +329,7 @@ class VehicleComponent:
         self.contact_force = np.tile(fleet.static_force, (S, 1))   # eq. (5), at the last completed exchange
         self._sent = None
         self._free = None                  # the free step's contact forces, until finish_step
+        self._reused = None                # contact_forces_and_step's (contact, forces) arrays
 
     def _warm_up(self):
         """Load (or compile) the step kernels now, on zero cases, not inside the first step (where a
@@ -328,6 +341,8 @@ class VehicleComponent:
                                self._K, self._C, self._G, self.fleet.k, self.fleet.c, self._vehicle, self._static,
                                w.copy())
         _complete_contact(w, self.fleet.Mu, w, w.copy(), np.empty((0, nw), np.int64))
+        _contact_then_newmark_step(w, self.fleet.Mu, w.copy(), np.empty((0, nw), np.int64), e, e.copy(), e.copy(),
+                                   w, w, w, *self._newmark_constants, w.copy())
 
     # --- helpers
     def _body_force(self, w, wd):
@@ -414,6 +429,31 @@ class VehicleComponent:
         self._sent = force
         return force
 
+    def contact_forces_and_step(self, kinematics):
+        """:meth:`contact_forces` then :meth:`step` on the same kinematics, for a driver that needs
+        nothing in between (no state at n): (contact force at n, forces for n -> n+1). Where it can
+        (Newmark, no couplers, no vehicle entering at this step) both run in one compiled call, the
+        same arithmetic: a vehicle node's hot path, where every call a step costs (docs/ros.md).
+        Then the two arrays returned are this component's own, overwritten by the next such call
+        (an allocation a step cost the composed node system about 5 % of its CPU time)."""
+        n = self.step_index
+        if self._sent is None or self.integ.explicit or self.part is not None or n in self._entry_steps:
+            return self.contact_forces(kinematics), self.step(kinematics)
+        w, wd, wdd = kinematics
+        sent = self._sent
+        if self._reused is None or self._reused[0].shape != sent.shape:
+            self._reused = (np.empty_like(sent), np.empty_like(sent))
+        # the forces sent at n are read (eq. 5 at n) before the step writes those for n+1 over them
+        contact, force = self._reused
+        d, v, a = self.state
+        self.tensile_total += _contact_then_newmark_step(
+            sent, self.fleet.Mu, contact, self.tensile_steps, d, v, a, np.ascontiguousarray(w),
+            np.ascontiguousarray(wd), np.ascontiguousarray(wdd), *self._newmark_constants, force)
+        self.contact_force = contact
+        self.step_index = n + 1
+        self._sent = force
+        return contact, force
+
     def contact_forces(self, kinematics):
         """Eq. (5) at the instant of the last forces sent, completed with the bridge's acceleration
         under the wheels from the kinematics that followed; counts tensile (lifting) wheels."""
@@ -434,6 +474,7 @@ class VehicleComponent:
         for name in ("_sent", "_free"):
             if getattr(self, name) is not None:
                 setattr(self, name, getattr(self, name)[mask])
+        self._reused = None
 
     def body_state(self):
         """(displacement, velocity, acceleration) of every vehicle body, each (S, V, 3)."""

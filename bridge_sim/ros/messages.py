@@ -123,6 +123,7 @@ class ForcesOut(RawOut):
         self._tensile = self.offsets["tensile_count"][0]
 
     def fill(self, step, force, tensile_count):
+        """force: (n_wheels,) or one case's row (1, n_wheels)."""
         self.set_step(step)
         self.force[:] = force
         _U32.pack_into(self.buf, self._tensile, int(tensile_count) & 0xFFFFFFFF)

@@ -200,6 +200,12 @@ class VehicleNode(ManagedNode):
             return
         self.last = time.monotonic()
         end = self.end
+        if n and n < end.last and not self.peers and not self._state_count():
+            # The hot path: no state of step n to send, so take and give in one call.
+            _, forces = end.take_and_give(n, kin)
+            self._publish_forces(self.forces_out.fill(n, forces, end.component.tensile_total))
+            self.step = n + 1
+            return
         cf = end.take(n, kin)[0]
         if n == 0:
             self.started = True
