@@ -165,7 +165,7 @@ class BridgeComponent:
             if forces.shape != idx.shape[:2] or not forces.flags.c_contiguous:
                 forces = np.ascontiguousarray(np.broadcast_to(forces, idx.shape[:2]), float)
             d, v, a = self.state
-            _newmark_bridge_step(d, v, a, forces, idx, w, *self._step_constants, self._Md[:self.S], *self._woodbury)
+            _newmark_bridge_step(d, v, a, forces, idx, w, *self._step_constants, self._Md, *self._woodbury)
         else:
             self.integ.step(self.state, self.loads(forces, n_load), self.moving_mass(n_load))
         self.step_index += 1
@@ -181,6 +181,8 @@ class BridgeComponent:
         self.state = [x[mask] for x in self.state]
         self._weights = None
         self._kin = None
+        if hasattr(self, "_Md"):
+            self._Md = self._Md[:self.S]   # the moving-mass scratch of the cases left (a leading slice: contiguous)
 
 
 # ---------------------------------------------------------------- run set-up

@@ -297,10 +297,10 @@ class BridgeNode(ManagedNode):
         ex = self.exchange
         n = ex.step
         w, wd, wdd = ex.kinematics()
-        pos = ex.positions()[0]
-        self._publish_kin(self.kin_out.fill(n, pos, w[0], wd[0], wdd[0]))
+        pos = ex.positions()               # (1, n_w), as the kinematics: the fill takes the rows as they are
+        self._publish_kin(self.kin_out.fill(n, pos, w, wd, wdd))
         if self.local:
-            self._step_local(n, pos)
+            self._step_local(n, pos[0])
         self.deadline = time.monotonic() + timeout
 
     def _step_local(self, n, pos):

@@ -105,11 +105,12 @@ class KinematicsOut(RawOut):
         self.velocity, self.acceleration = self.view("velocity"), self.view("acceleration")
 
     def fill(self, step, position, displacement, velocity, acceleration):
+        """Each (n,) or one case's row (1, n). (``[...] =`` copies without making a view first.)"""
         self.set_step(step)
-        self.position[:] = position
-        self.displacement[:] = displacement
-        self.velocity[:] = velocity
-        self.acceleration[:] = acceleration
+        self.position[...] = position
+        self.displacement[...] = displacement
+        self.velocity[...] = velocity
+        self.acceleration[...] = acceleration
         return self.buf
 
 
@@ -125,7 +126,7 @@ class ForcesOut(RawOut):
     def fill(self, step, force, tensile_count):
         """force: (n_wheels,) or one case's row (1, n_wheels)."""
         self.set_step(step)
-        self.force[:] = force
+        self.force[...] = force
         _U32.pack_into(self.buf, self._tensile, int(tensile_count) & 0xFFFFFFFF)
         return self.buf
 
@@ -163,7 +164,7 @@ class CouplerStateOut(RawOut):
 
     def fill(self, step, displacement):
         self.set_step(step)
-        self.displacement[:] = displacement
+        self.displacement[...] = displacement
         return self.buf
 
 
@@ -233,6 +234,15 @@ def _read_fixed(buf, fixed_at, fixed_val, step_at, want_step, f64_at, finite_fro
     return 0, step
 
 
+@njit(cache=True)
+def _read_fixed_raw(raw, scratch, fixed_at, fixed_val, step_at, want_step, f64_at, finite_from, out):
+    """:func:`_read_fixed` on the message as it came (bytes): copied into ``scratch`` (uint8, its
+    length) first, in compiled code, instead of an ``np.frombuffer`` array made a message in Python."""
+    for i in range(scratch.size):
+        scratch[i] = raw[i]
+    return _read_fixed(scratch, fixed_at, fixed_val, step_at, want_step, f64_at, finite_from, out)
+
+
 class FixedLayout:
     """The hot-path reader of a message laid out exactly like a template (same length, same bytes
     in the ``fixed`` ranges: encapsulation, count words, ids): its step and some float64 runs are
@@ -251,13 +261,15 @@ class FixedLayout:
         self.step_at = int(step_at)
         self.f64_at = np.asarray(f64_at, np.int64)
         self.finite_from = int(finite_from)
+        self.scratch = np.empty(self.length, np.uint8)
 
     def read(self, buf, step, out):
-        """(code, step read) and, if OK, the values in out (len(f64_at), n)."""
+        """(code, step read) and, if OK, the values in out (len(f64_at), n). buf: bytes as a
+        subscription takes it (or any buffer of bytes)."""
         if len(buf) != self.length:
             return LAYOUT, -1
-        return _read_fixed(np.frombuffer(buf, np.uint8), self.fixed_at, self.fixed_val, self.step_at, step,
-                           self.f64_at, self.finite_from, out)
+        return _read_fixed_raw(buf, self.scratch, self.fixed_at, self.fixed_val, self.step_at, step,
+                               self.f64_at, self.finite_from, out)
 
 
 class KinematicsIn:
@@ -277,7 +289,7 @@ class KinematicsIn:
         self.fixed = FixedLayout(tmpl.buf, counts, off["step"][0], [off[k][0] + 8 * a for k in self.FIELDS],
                                  finite_from=1)        # positions are not checked (as in check_kinematics)
         self.out = np.zeros((4, b - a))                # this vehicle's rows, overwritten by every read
-        self.kin = (self.out[1:2], self.out[2:3], self.out[3:4])
+        self.position, self.kin = self.out[0], (self.out[1:2], self.out[2:3], self.out[3:4])
         self.vehicle_ids, self.wheel_counts, self.wheels = list(vehicle_ids), list(wheel_counts), wheels
 
     def read(self, buf, step, full=False):
@@ -287,7 +299,7 @@ class KinematicsIn:
         if not full:
             code, got = self.fixed.read(buf, step, self.out)
             if code == OK:
-                return got, self.out[0], self.kin
+                return got, self.position, self.kin
             if code == STEP:
                 return got, None, f"{WRONG_STEP}: kinematics for step {got}, expected step {step}"
             if code == NOT_FINITE:
