@@ -367,7 +367,11 @@ class RecorderNode(ManagedNode):
         for st in msg.status:
             if (st.hardware_id == self.bridge_fq and st.name == "bridge_sim: lockstep"
                     and st.level == DiagnosticStatus.ERROR):
-                self.fail(f"the bridge failed: {st.message} (recorded up to step {self.last_step})")
+                # What DDS delivered before the ERROR (the bridge's last responses, on another
+                # topic, may still wait to be taken) belongs in the bag, as when the bridge leaves.
+                self.drain()
+                if not self.done:
+                    self.fail(f"the bridge failed: {st.message} (recorded up to step {self.last_step})")
                 return
 
     def _watch_bridge(self, now):
