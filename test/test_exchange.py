@@ -69,6 +69,49 @@ def test_per_vehicle_senders_in_any_order_match_run_partitioned(case):
     assert sum(int(e.component.tensile_steps.sum()) for e in ends) == int(tensile.sum())
 
 
+def test_take_and_give_gives_the_numbers_of_take_then_give(case):
+    """A vehicle node's fused step (one compiled call, arrays it reuses) against take() then give():
+    the same bits every step, the initial-condition entries and the last step included, and the
+    same run as the in-process loop."""
+    runs = {}
+    for fused in (False, True):
+        ex = case.exchange()
+        ends = [VehicleEnd(case.vehicle_component([v]), case.n_steps) for v in range(len(case.vehicle_ids))]
+        forces, contact, reused = [], [], set()
+        for n in range(case.n_steps + 1):
+            cf, sent = [], []
+            for v, end in enumerate(ends):
+                if fused:
+                    c, f = end.take_and_give(n, ex.kinematics(v))
+                else:
+                    c = end.take(n, ex.kinematics(v))
+                    f = None if end.finished else end.give()
+                cf.append(c[0].copy())
+                if f is not None:
+                    sent.append(f[0].copy())
+                    reused.add((v, id(f)))
+                    ex.put(v, n, f)
+            contact.append(np.concatenate(cf))
+            if n == case.n_steps:
+                assert not sent and all(e.finished for e in ends)
+                break
+            forces.append(np.concatenate(sent))
+            ex.advance()
+        runs[fused] = (np.array(forces), np.array(contact), [int(e.component.tensile_steps.sum()) for e in ends],
+                       ex.displacement.copy(), len(reused))
+    split, fused = runs[False], runs[True]
+    entries = {int(case.vehicle_component([v]).entry_step[0, 0]) for v in range(len(case.vehicle_ids))}
+    assert entries - {0}, "a vehicle's initial condition applies after step 0: the fused step falls back there"
+    np.testing.assert_array_equal(fused[0], split[0])
+    np.testing.assert_array_equal(fused[1], split[1])
+    assert fused[2] == split[2]
+    np.testing.assert_array_equal(fused[3], split[3])
+    # the fused step hands out its own two arrays again and again (a few others: steps 0, entries)
+    assert fused[4] < split[4] / 10
+    D_ref, cf_ref, _ = in_process_dofs(case)
+    np.testing.assert_allclose(fused[1], cf_ref, rtol=1e-12)
+
+
 def test_refusals(case):
     ex = case.exchange()
     f = [np.full((1, c), 1.0e5) for c in case.wheel_counts]
