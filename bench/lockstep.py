@@ -109,6 +109,9 @@ class NullVehicle:
     def contact_forces(self, kin):
         return self.contact_force
 
+    def contact_forces_and_step(self, kin):
+        return self.contact_force, self.contact_force
+
     def body_state(self):
         return self._body
 
