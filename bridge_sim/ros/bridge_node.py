@@ -439,15 +439,19 @@ class BridgeNode(ManagedNode):
     def finish(self, timeout=15.0):
         """Flush every reliable publisher (so the last messages reach everyone, a lost sample's
         repair included: Fast DDS repairs at its next heartbeat, up to 3 s) and report. After a
-        failure only the diagnostics are flushed, briefly: a dead peer never acknowledges."""
+        failure only the diagnostics (1 s) and the responses (4 s, one repair) are flushed: a dead
+        peer never acknowledges."""
         from rclpy.duration import Duration
         pubs = (self.pub_resp, self.pub_kin, self.pub_clock, self.pub_diag, self.pub_state)
+        waits = (timeout,) * len(pubs)
         if self.error is None:
             self._diagnostics(DiagnosticStatus.OK, f"finished at step {self.step}")
         else:
-            pubs, timeout = (self.pub_diag, self.pub_resp), min(timeout, 1.0)
+            # the diagnostics briefly; the responses long enough for one repair of a lost sample
+            # (their listeners, the monitor and the recorder, are alive: they end on the ERROR)
+            pubs, waits = (self.pub_diag, self.pub_resp), (min(timeout, 1.0), min(timeout, 4.0))
             self._tell_listeners()
-        for pub in pubs:
+        for pub, timeout in zip(pubs, waits):
             if pub is not None and not pub.wait_for_all_acked(Duration(seconds=timeout)):
                 self.get_logger().warn(f"{pub.topic_name}: not every subscriber acknowledged the last messages "
                                        f"within {timeout:g} s")

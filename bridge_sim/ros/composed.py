@@ -79,6 +79,11 @@ def run_composed(scenario_path, speed, ic_name, out_dir, timeout=600.0, domain_i
                 loop.spin_once(0.02)
             bridge.finish()
             if bridge.error:
+                # the recorder ends on the bridge's ERROR once the bridge has gone, which here is
+                # only after this run: it writes what it holds now
+                recorder = built.get("recorder")
+                if recorder is not None:
+                    recorder.finish()
                 raise RosRunError(bridge.error)
             for v in vehicles:
                 if v.error:

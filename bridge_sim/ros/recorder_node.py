@@ -107,6 +107,7 @@ class RecorderNode(ManagedNode):
         super().__init__(node_name, **kwargs)
         self.done = False
         self.writer = None
+        self._bridge_error = None          # (text, when) of the bridge's ERROR diagnostics, until the end
         self.autostart_now()
 
     def unconfigure(self):
@@ -367,12 +368,23 @@ class RecorderNode(ManagedNode):
         for st in msg.status:
             if (st.hardware_id == self.bridge_fq and st.name == "bridge_sim: lockstep"
                     and st.level == DiagnosticStatus.ERROR):
-                # What DDS delivered before the ERROR (the bridge's last responses, on another
-                # topic, may still wait to be taken) belongs in the bag, as when the bridge leaves.
-                self.drain()
-                if not self.done:
-                    self.fail(f"the bridge failed: {st.message} (recorded up to step {self.last_step})")
+                # The bridge's last responses, on another topic, may still be on their way (a lost
+                # sample is repaired at the writer's next heartbeat, up to 3 s): keep recording until
+                # the bridge has left (it flushes its responses first), then end (_tick).
+                if self._bridge_error is None:
+                    self._bridge_error = (f"the bridge failed: {st.message}", time.monotonic())
                 return
+
+    def _end_after_bridge_error(self, now):
+        """After the bridge's ERROR: end once its response writer is gone (all it sent is then
+        acknowledged or lost with it) or end_timeout s have passed, with what DDS has delivered."""
+        text, since = self._bridge_error
+        resp = self._subs.get(self.resp_topic)
+        if resp is not None and resp[0].get_publisher_count() > 0 and now - since < self.end_timeout:
+            return
+        self.drain()
+        if not self.done:
+            self.fail(f"{text} (recorded up to step {self.last_step})")
 
     def _watch_bridge(self, now):
         """The bridge leaving the graph before the final step ends the recording too."""
@@ -402,6 +414,9 @@ class RecorderNode(ManagedNode):
         if self.writer.pending and now - self._last_flush >= self.flush_period:
             self.writer.flush()
             self._last_flush = now
+        if self._bridge_error is not None:
+            self._end_after_bridge_error(now)
+            return
         self._watch_bridge(now)
         if self.done:
             return
@@ -484,6 +499,8 @@ class RecorderNode(ManagedNode):
                 if got is None:
                     break
                 self._on_message(full, got[0])
+        if self._bridge_error is not None and not self.done:
+            self.fail(f"{self._bridge_error[0]} (recorded up to step {self.last_step})")
         self.close()
 
 
