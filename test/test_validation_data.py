@@ -1,9 +1,10 @@
 """R-447's numbers in config/r447/report_data.yaml (the one transcription the validation report, the
 calibration and the tests read).
 
-* One test checks the data file against the report's text file, read independently here (its own
-  small parser), and skips only when that text is absent: it sits in shared/ beside the clone
-  (../shared/seed/...), which a bare clone does not have.
+* One test checks the data file against the report's text, read independently here (its own
+  small parser). The text is in the repository (config/r447/report_text.txt, a copy of the seed
+  shared/seed/000_0f1da2c6eeb09b66.txt), so a bare clone runs it too; where the seed is beside the
+  clone as well, the test also checks that the two are the same bytes.
 * Every other test uses the data file alone: its layout (table, row, column), the report's own
   arithmetic that the file must reproduce (Table 1's length, Table 7 against Tables 3-6, the
   no-initial-condition tables equal for both trusses), and the script's recomputation of §5.1.
@@ -17,9 +18,11 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
-# The report's text: in shared/ beside the clone (CI), or beside the worktrees' folder (../../shared).
+# The report's text, kept in the repository; the seed it was copied from, where it is at hand: in
+# shared/ beside the clone (CI), or beside the worktrees' folder (../../shared).
+REPORT_TEXT = ROOT / "config" / "r447" / "report_text.txt"
 TEXT = Path("shared") / "seed" / "000_0f1da2c6eeb09b66.txt"
-SEED = next((p for p in (ROOT.parent / TEXT, ROOT.parent.parent / TEXT) if p.is_file()), ROOT.parent / TEXT)
+SEED = next((p for p in (ROOT.parent / TEXT, ROOT.parent.parent / TEXT) if p.is_file()), None)
 DATA = ROOT / "config" / "r447" / "report_data.yaml"
 
 
@@ -111,9 +114,9 @@ def _train_tables(lines):
 
 def test_data_file_matches_the_report_text():
     """Every value of the data file against the report's text (the only test that needs it)."""
-    if not SEED.is_file():
-        pytest.skip(f"R-447 text not found at {SEED} (CI copies shared/ beside the clone)")
-    lines = SEED.read_text().splitlines()
+    if SEED is not None:              # the repository's copy is the seed, byte for byte
+        assert REPORT_TEXT.read_bytes() == SEED.read_bytes(), f"{REPORT_TEXT} differs from {SEED}"
+    lines = REPORT_TEXT.read_text().splitlines()
     text = "\n".join(lines)
     # Tables 3-6: every row, static range and the five dynamic / impact cells, and no row more or less
     for n in (3, 4, 5, 6):

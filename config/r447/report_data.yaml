@@ -1,14 +1,14 @@
 # AAR report R-447 (1981), "Impact in Railway Bridges": every number of its Tables 1-7 and the
 # values of its text that docs/validation.md quotes, transcribed once (from the report's text file,
-# shared/seed/000_0f1da2c6eeb09b66.txt). scripts/validation_report.py, scripts/calibrate_r447.py and
-# the tests read this file; test/test_validation_data.py checks it against the report's text when
-# that is at hand. Numbers as printed (trailing zeros dropped by YAML: 10.660 -> 10.66), nothing
+# shared/seed/000_0f1da2c6eeb09b66.txt, kept beside this file as report_text.txt). scripts/validation_report.py,
+# scripts/calibrate_r447.py and the tests read this file; test/test_validation_data.py checks it against
+# report_text.txt. Numbers as printed (trailing zeros dropped by YAML: 10.660 -> 10.66), nothing
 # corrected: docs/validation.md lists the misprints and what they come from.
 #
 # Layout: every value sits under its table (table_1 .. table_7) or text section (section_5_1_1 ...),
 # its row (a member, node, member kind or vehicle, by the report's own id) and its column (named in
 # the table's `columns`).
-source: {report: "AAR R-447 (1981)", text: "shared/seed/000_0f1da2c6eeb09b66.txt"}
+source: {report: "AAR R-447 (1981)", text: "shared/seed/000_0f1da2c6eeb09b66.txt (copy: config/r447/report_text.txt)"}
 
 table_1:
   title: "Table 1. Test Train Data for Great Northern Railway Bridge No. 244"
