@@ -125,8 +125,8 @@ class BridgeComponent:
         cache = getattr(self, "_weights", None)
         if cache is None or cache[0] != n:
             shape = (self.S, self.layout.n_wheels, 4)
-            if cache is not None and cache[1].shape == shape:
-                idx, w = cache[1], cache[2]    # overwritten: a step's weights are used within the step
+            if cache is not None:          # overwritten: a step's weights are used within the step (keep() drops them)
+                idx, w = cache[1], cache[2]
             else:
                 idx, w = np.empty(shape, np.int64), np.empty(shape)
             weights_at(self._x_start, self._direction, self.speeds, n * self.dt, self.contact.deck_x, self.contact.lam, idx, w)
@@ -151,7 +151,7 @@ class BridgeComponent:
         d, v, a = self.integ.kinematics(self.state)
         # One buffer, overwritten every step (the step's users take them within the step), and
         # the same three views of it: allocations a step cost the ROS nodes' hot path.
-        if self._kin is None or self._kin[0].shape != (3,) + idx.shape[:2]:
+        if self._kin is None:              # (made again after keep(), which changes S)
             out = np.empty((3,) + idx.shape[:2])
             self._kin = (out, (out[0], out[1], out[2]))
         self.contact.kinematics_at_wheels(d, v, a, self.model.deck_dofs, idx, w, self._kin[0])

@@ -259,7 +259,7 @@ def _complete_contact(sent, Mu, wdd, out, tensile):
 @njit(cache=True)
 def _contact_then_newmark_step(sent, Mu, contact, tensile, d, v, a, w, wd, wdd, dt, beta, gamma, Ainv, K, C, G, k, c,
                                vehicle, static_force, force):
-    """_complete_contact, then _newmark_vehicles_step, in one compiled call: what
+    """_complete_contact (eq. 5), then _newmark_vehicles_step (eqs. 2–5), in one compiled call: what
     ``VehicleComponent.contact_forces`` and ``step`` do one after the other, on the same numbers."""
     now = _complete_contact(sent, Mu, wdd, contact, tensile)
     _newmark_vehicles_step(d, v, a, w, wd, wdd, dt, beta, gamma, Ainv, K, C, G, k, c, vehicle, static_force, force)
@@ -441,7 +441,7 @@ class VehicleComponent:
             return self.contact_forces(kinematics), self.step(kinematics)
         w, wd, wdd = kinematics
         sent = self._sent
-        if self._reused is None or self._reused[0].shape != sent.shape:
+        if self._reused is None:           # (made again after keep(), which changes S)
             self._reused = (np.empty_like(sent), np.empty_like(sent))
         # the forces sent at n are read (eq. 5 at n) before the step writes those for n+1 over them
         contact, force = self._reused

@@ -451,10 +451,10 @@ class BridgeNode(ManagedNode):
             # (their listeners, the monitor and the recorder, are alive: they end on the ERROR)
             pubs, waits = (self.pub_diag, self.pub_resp), (min(timeout, 1.0), min(timeout, 4.0))
             self._tell_listeners()
-        for pub, timeout in zip(pubs, waits):
-            if pub is not None and not pub.wait_for_all_acked(Duration(seconds=timeout)):
+        for pub, wait in zip(pubs, waits):
+            if pub is not None and not pub.wait_for_all_acked(Duration(seconds=wait)):
                 self.get_logger().warn(f"{pub.topic_name}: not every subscriber acknowledged the last messages "
-                                       f"within {timeout:g} s")
+                                       f"within {wait:g} s")
 
     def _tell_listeners(self, wait=5.0):
         """After a failure: wait (up to `wait` s) until the monitor and the recorder listen on

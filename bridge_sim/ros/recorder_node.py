@@ -378,13 +378,16 @@ class RecorderNode(ManagedNode):
     def _end_after_bridge_error(self, now):
         """After the bridge's ERROR: end once its response writer is gone (all it sent is then
         acknowledged or lost with it) or end_timeout s have passed, with what DDS has delivered."""
-        text, since = self._bridge_error
+        since = self._bridge_error[1]
         resp = self._subs.get(self.resp_topic)
         if resp is not None and resp[0].get_publisher_count() > 0 and now - since < self.end_timeout:
             return
         self.drain()
-        if not self.done:
-            self.fail(f"{text} (recorded up to step {self.last_step})")
+        self._fail_on_bridge_error()
+
+    def _fail_on_bridge_error(self):
+        if self._bridge_error is not None and not self.done:
+            self.fail(f"{self._bridge_error[0]} (recorded up to step {self.last_step})")
 
     def _watch_bridge(self, now):
         """The bridge leaving the graph before the final step ends the recording too."""
@@ -499,8 +502,7 @@ class RecorderNode(ManagedNode):
                 if got is None:
                     break
                 self._on_message(full, got[0])
-        if self._bridge_error is not None and not self.done:
-            self.fail(f"{self._bridge_error[0]} (recorded up to step {self.last_step})")
+        self._fail_on_bridge_error()
         self.close()
 
 
