@@ -441,7 +441,6 @@ class BridgeNode(ManagedNode):
         repair included: Fast DDS repairs at its next heartbeat, up to 3 s) and report. After a
         failure only the diagnostics (1 s) and the responses (4 s, one repair) are flushed: a dead
         peer never acknowledges."""
-        from rclpy.duration import Duration
         pubs = (self.pub_resp, self.pub_kin, self.pub_clock, self.pub_diag, self.pub_state)
         waits = (timeout,) * len(pubs)
         if self.error is None:
@@ -451,10 +450,7 @@ class BridgeNode(ManagedNode):
             # (their listeners, the monitor and the recorder, are alive: they end on the ERROR)
             pubs, waits = (self.pub_diag, self.pub_resp), (min(timeout, 1.0), min(timeout, 4.0))
             self._tell_listeners()
-        for pub, wait in zip(pubs, waits):
-            if pub is not None and not pub.wait_for_all_acked(Duration(seconds=wait)):
-                self.get_logger().warn(f"{pub.topic_name}: not every subscriber acknowledged the last messages "
-                                       f"within {wait:g} s")
+        self.flush(pubs, waits)
 
     def _tell_listeners(self, wait=5.0):
         """After a failure: wait (up to `wait` s) until the monitor and the recorder listen on

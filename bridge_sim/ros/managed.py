@@ -240,6 +240,34 @@ class ManagedNode(LifecycleNode):
                     break
                 sub.callback(got[0])
 
+    def flush(self, publishers, timeout):
+        """Wait until every subscriber has acknowledged what each of ``publishers`` sent, each
+        for up to its ``timeout`` s (one for all, or one each) from now, all at once (so a stuck
+        subscriber costs the longest wait, not their sum); warn for each not acknowledged. A node
+        exits only after this: a sample lost on the way is repaired at the writer's next heartbeat
+        (Fast DDS: up to 3 s later), and a writer that has gone repairs nothing. Returns True if
+        all were acknowledged."""
+        from rclpy.duration import Duration
+        if not isinstance(timeout, (tuple, list)):
+            timeout = (timeout,) * len(publishers)
+        t0 = time.monotonic()
+        waiting = [(pub, wait) for pub, wait in zip(publishers, timeout) if pub is not None]
+        poll = Duration(seconds=0.02)
+        ok = True
+        while waiting:
+            still = []
+            for pub, wait in waiting:
+                if pub.wait_for_all_acked(poll):
+                    continue
+                if time.monotonic() - t0 < wait:
+                    still.append((pub, wait))
+                else:
+                    ok = False
+                    self.get_logger().warn(f"{pub.topic_name}: not every subscriber acknowledged the last messages "
+                                           f"within {wait:g} s")
+            waiting = still
+        return ok
+
     # ------------------------------------------------------------ refusals
     def publish_status(self, level, message, values=None):
         self.diag_publisher()

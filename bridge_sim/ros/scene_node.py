@@ -332,9 +332,7 @@ class SceneNode(ManagedNode):
         if not self.wait_active(loop):
             return self.error
         loop.spin_until(lambda: self.done, tick=self.tick)
-        from rclpy.duration import Duration
-        for p in [self.pub_markers, self.pub_diag] + self.pub_pose:
-            p.wait_for_all_acked(Duration(seconds=5.0))
+        self.flush([self.pub_markers, self.pub_diag] + self.pub_pose, 5.0)
         self.get_logger().info(f"{self.frames} frames published, {self.dropped} dropped"
                                + (f" (last: {self.last_drop})" if self.dropped else ""))
         return self.error

@@ -361,14 +361,10 @@ class VehicleNode(ManagedNode):
 
     def finish(self, timeout=15.0):
         """Flush both publishers (see BridgeNode.finish); after a failure only the diagnostics, briefly."""
-        from rclpy.duration import Duration
         pubs = (self.pub_forces, self.pub_state) + ((self.pub_couplers,) if self.peers else ())
         if self.error is not None:
             pubs, timeout = (self.pub_diag,), min(timeout, 1.0)
-        for pub in pubs:
-            if not pub.wait_for_all_acked(Duration(seconds=timeout)):
-                self.get_logger().warn(f"{pub.topic_name}: not every subscriber acknowledged the last messages "
-                                       f"within {timeout:g} s")
+        self.flush(pubs, timeout)
 
     def run(self, loop=None):
         loop = loop or lockstep.Loop(self.context, [self])
