@@ -46,6 +46,8 @@ class Sensor:
     last_twin: float = np.nan
     last_ns: int = -1
     pending: list = field(default_factory=list)     # [(t_ns, value)] ahead of the twin
+    newest_ns: int = -1    # time of the latest reading taken
+    period_ns: int = 0     # the interval before it: when the next reading is due
 
 
 class MeasuredMonitor:
@@ -136,6 +138,10 @@ class MeasuredMonitor:
             return s if isinstance(s, str) else f"sensor {name!r}: reading {value!r} is not finite"
         value = float(value)
         s.readings += 1
+        if t_ns > s.newest_ns:
+            if s.newest_ns >= 0:
+                s.period_ns = int(t_ns) - s.newest_ns
+            s.newest_ns = int(t_ns)
         s.measured_max, s.measured_min = max(s.measured_max, value), min(s.measured_min, value)
         if self._t and t_ns > self._t[-1]:
             s.pending.append((int(t_ns), value))
@@ -148,6 +154,13 @@ class MeasuredMonitor:
             return
         s.last_ns, s.last_value = t_ns, value
         s.last_twin = s.scale * self.twin_at(s.column, t_ns)
+
+    def due(self, end_ns):
+        """Sensors whose readings should still come by time ``end_ns`` (the twin's final step): the
+        next reading, at the sensor's last interval after its latest, is not later than end_ns.
+        [(name, latest reading ns, interval ns, readings due)]; a sensor read once has no interval."""
+        return [(s.name, s.newest_ns, s.period_ns, (int(end_ns) - s.newest_ns) // s.period_ns)
+                for s in self.sensors.values() if s.period_ns > 0 and s.newest_ns + s.period_ns <= end_ns]
 
     # ------------------------------------------------------------ results
     def table(self):

@@ -134,3 +134,26 @@ def test_impact_above_the_arema_limit_is_an_error():
     np.testing.assert_allclose(t["impact_negative"][0], 2.0 * 30.0 * np.sin(1.57) / 40.0 - 1, rtol=1e-12)
     assert np.isnan(t["impact_positive"][0])                   # member 3 has no tension static
     assert list(mon.levels(t)[0]) == [ERROR]
+
+
+def test_readings_still_due_at_the_twins_end():
+    """A sensor is due while its next reading, one interval after its latest, is not later than
+    the twin's end: a monitor waits for those (a reading delayed on the way), not for others."""
+    mon = monitor()
+    for n in range(0, 81, 10):                        # every 10 ms up to 80 ms, then nothing
+        assert mon.add("SG-1", "stress", "1", 1.0, n * DT_NS) is None
+    for n in range(0, 451, 10):                       # every 10 ms up to 450 ms: complete
+        assert mon.add("LC-2", "axial_force", "2", 1.0, n * DT_NS) is None
+    for n in range(5, 446, 20):                       # every 20 ms up to 445 ms: its next, 465, is after the end
+        assert mon.add("LVDT-B", "deflection", "B", 1e-4, n * DT_NS) is None
+    assert mon.add("LVDT-A", "deflection", "A", 1e-4, 3 * DT_NS) is None     # read once: no interval
+    end = 455 * DT_NS
+    assert mon.due(end) == [("SG-1", 80 * DT_NS, 10 * DT_NS, 37)]          # 90, 100, ..., 450
+    assert mon.due(460 * DT_NS)[1:] == [("LC-2", 450 * DT_NS, 10 * DT_NS, 1)]  # the next exactly at the end is due
+    assert mon.due(80 * DT_NS) == []
+    # a reading out of order (older than the latest) changes neither the latest nor the interval
+    assert mon.add("SG-1", "stress", "1", 1.0, 50 * DT_NS) is None
+    assert mon.due(end) == [("SG-1", 80 * DT_NS, 10 * DT_NS, 37)]
+    # refused readings do not count
+    assert mon.add("SG-1", "stress", "1", float("nan"), 90 * DT_NS) is not None
+    assert mon.due(end)[0][1] == 80 * DT_NS

@@ -54,9 +54,14 @@ class Feeder:
                  "LC-3": twin["LC-3"] + 0.002 * static["LC-3"] * self.rng.normal(),
                  "LVDT-3": twin["LVDT-3"] + 0.4 * static["LVDT-3"] + 0.002 * static["LVDT-3"] * self.rng.normal()}
         for name, q, i in SENSORS:
-            self.sent[name].append((msg.step, value[name], twin[name]))
-            self.pending.append(self.Msg(header=msg.header, sensor=name, quantity=q, id=i, value=float(value[name])))
+            self.send(msg, name, q, i, value[name], twin[name])
         self.flush()
+
+    def send(self, msg, name, quantity, target, value, twin, queue=None):
+        """Keep the reading as sent and queue it (on ``pending`` unless told another queue)."""
+        self.sent[name].append((msg.step, value, twin))
+        (self.pending if queue is None else queue).append(
+            self.Msg(header=msg.header, sensor=name, quantity=quantity, id=target, value=float(value)))
 
     def flush(self, *_):
         # only once the monitor and the recorder have matched, so that neither misses a reading

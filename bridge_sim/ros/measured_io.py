@@ -29,10 +29,16 @@ class MeasuredInput:
         self.linger = declare(node, "measured_linger", 2.0, "After the final step, go on taking measured readings "
                               "(late ones: sensors lag the twin) until none came for this many wall seconds; "
                               "only when readings came at all.")
+        self.timeout = declare(node, "measured_timeout", 10.0, "After the final step, wait up to this many wall "
+                               "seconds for readings still due by the twin's final time (a sensor's next reading, "
+                               "at its last interval); then stop, and mark the sensors that stopped short (WARN).")
         self.last_wall = None
+        from ..errors import InputError
         if not self.threshold > 0:
-            from ..errors import InputError
             raise InputError("<parameter>", "residual_threshold", f"must be > 0, got {self.threshold}")
+        for key, value in (("measured_linger", self.linger), ("measured_timeout", self.timeout)):
+            if not 0 <= value < float("inf"):
+                raise InputError("<parameter>", key, f"must be a finite number of seconds >= 0, got {value}")
         self.warn_fraction = warn_fraction
         self.reset(ref)
         self._Envelope = MeasuredEnvelope
@@ -48,16 +54,42 @@ class MeasuredInput:
                                     self.threshold)
         self.level = np.zeros((2, 0), int)
         self.fresh = False
+        self.end_wall = self.end_ns = None
+        self.short = []                  # sensors whose readings stopped short of the twin's end
 
     def lingers(self):
-        """True while late readings may still come (some came, the last less than ``linger`` s ago)."""
-        return self.last_wall is not None and time.monotonic() - self.last_wall < self.linger
+        """True while late readings may still come: some came, and the last less than ``linger`` s
+        ago, or some are due by the twin's final time (less than ``timeout`` s after its end). A
+        reliable reading lost on the way holds back those after it until its repair, which Fast
+        DDS makes at the writer's next heartbeat (up to 3 s): a quiet spell is not an end."""
+        if self.last_wall is None:
+            return False
+        now = time.monotonic()
+        if now - self.last_wall < self.linger:
+            return True
+        return self.end_wall is not None and now - self.end_wall < self.timeout and bool(self.core.due(self.end_ns))
 
-    def ended(self):
-        """The twin reached its final step: readings still queued (a busy loop takes the responses
-        first) or on their way get ``linger`` s from now."""
+    def ended(self, end_ns):
+        """The twin reached its final step, at time ``end_ns``: readings still queued (a busy loop
+        takes the responses first) or on their way get ``linger`` s from now, and those due by
+        end_ns up to ``timeout`` s."""
         if self.last_wall is not None:
-            self.last_wall = time.monotonic()
+            self.last_wall = self.end_wall = time.monotonic()
+            self.end_ns = end_ns
+
+    def stop_waiting(self):
+        """The wait after the final step is over: the sensors whose due readings did not come are
+        logged and marked (WARN in the summary status). Returns the summary line."""
+        self.short = self.core.due(self.end_ns) if self.end_ns is not None else []
+        if self.short:
+            self.node.get_logger().warn(
+                f"measured readings still due at the twin's end did not come within {self.timeout:g} s: "
+                f"{self.short_text()}; their envelopes hold only the readings that came")
+        return self.summary()
+
+    def short_text(self):
+        return "; ".join(f"{name} (latest at {t / 1e9:.6g} s, every {dt / 1e9:.6g} s: {n} due by "
+                         f"{self.end_ns / 1e9:.6g} s)" for name, t, dt, n in self.short)
 
     def _on_value(self, msg):
         self.last_wall = time.monotonic()
@@ -124,13 +156,16 @@ class MeasuredInput:
         lv = np.zeros((2, len(t["sensors"])), int)
         lv[:, :self.level.shape[1]] = self.level
         byte = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN, ERROR: DiagnosticStatus.ERROR}
-        worst = int(lv.max()) if lv.size else OK
+        worst = max(int(lv.max()) if lv.size else OK, WARN if self.short else OK)
         n_imp, n_res = int(np.sum(lv[0] > OK)), int(np.sum(lv[1] > OK))
         text = (f"{len(t['sensors'])} sensor(s): {n_imp} with a measured impact near or above the AREMA limit, "
                 f"{n_res} with a residual near or above {self.threshold:g} of static")
+        if self.short:
+            text += f"; readings stopped short of the twin's end: {self.short_text()}"
         summary = DiagnosticStatus(level=byte[worst], name=DIAG_NAME, message=text, hardware_id=hardware_id)
         summary.values = [KeyValue(key="step", value=str(step)), KeyValue(key="sensors", value=str(len(t["sensors"]))),
-                          KeyValue(key="rejected", value=str(self.core.rejected))]
+                          KeyValue(key="rejected", value=str(self.core.rejected)),
+                          KeyValue(key="stopped_short", value=",".join(name for name, *_ in self.short))]
         out = [summary]
         for i in np.nonzero(lv.max(axis=0) > OK)[0]:
             parts = []

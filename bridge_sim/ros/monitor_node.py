@@ -341,7 +341,7 @@ class MonitorNode(ManagedNode):
         measured = self.measured.summary()
         self.get_logger().info(f"final step {self.step}: {self.published} envelopes published"
                                + (f", {path} written" if path else "") + (f"; so far {measured}" if measured else ""))
-        self.measured.ended()
+        self.measured.ended(self.t_ns)
         if self.exit_at_end:
             self.done = not self.measured.lingers()
 
@@ -350,9 +350,12 @@ class MonitorNode(ManagedNode):
         final step: stop once late measured readings have stopped coming."""
         self._watch_bridge()
         if self.ended and self.exit_at_end and not self.done and not self.measured.lingers():
+            summary = self.measured.stop_waiting()
             self.measured.publish(self.step, self.stamp, self.model_hash)
             self.publish_diagnostics()
-            self.get_logger().info(f"no late readings for {self.measured.linger:g} s: {self.measured.summary()}")
+            m = self.measured
+            self.get_logger().info((f"stopped waiting for due readings after {m.timeout:g} s" if m.short else
+                                    f"no late readings for {m.linger:g} s") + f": {summary}")
             self.done = True
 
     def fail(self, text):
@@ -394,10 +397,20 @@ class MonitorNode(ManagedNode):
         try:
             if self.wait_active(loop):
                 loop.spin_until(lambda: self.done, tick=self.tick)
+                self.finish()
         finally:
             if self.configured:
                 self.close()
         return self.error
+
+    def finish(self, timeout=15.0):
+        """Before exiting: wait until the recorder and every other subscriber have acknowledged the
+        last envelopes and diagnostics (see ManagedNode.flush). After an abandoned run, 4 s: time
+        for one repair, as the bridge gives its responses."""
+        if not self.context.ok():
+            return
+        pubs = [self.pub_env, self.pub_diag] + ([self.measured.pub] if hasattr(self, "measured") else [])
+        self.flush(pubs, timeout if self.partial is None else min(timeout, 4.0))
 
 
 def main(args=None):

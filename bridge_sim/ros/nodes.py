@@ -43,6 +43,7 @@ class Options:
     vehicles: object = "all"             # vehicle indices run as nodes ("all" or a list)
     bridge_params: dict = field(default_factory=dict)
     vehicle_params: dict = field(default_factory=dict)
+    monitor_params: dict = field(default_factory=dict)
     collect: bool = True
 
 
@@ -72,7 +73,7 @@ def node_specs(n_vehicles, scenario_path, speed, ic_name, out_dir, opt):
                               str(ROS_CONFIG / "vehicle_node.yaml")))
     if monitor:
         specs.append(NodeSpec("monitor", "monitor_node", "bridge_sim.ros.monitor_node:MonitorNode",
-                              {**common, "output_dir": out}, str(ROS_CONFIG / "monitor_node.yaml")))
+                              {**common, "output_dir": out, **opt.monitor_params}, str(ROS_CONFIG / "monitor_node.yaml")))
     if recorder:
         specs.append(NodeSpec("recorder", "recorder_node", "bridge_sim.ros.recorder_node:RecorderNode",
                               {"output": str(Path(out) / RECORDING), "overwrite": True},

@@ -11,4 +11,6 @@
     exit_at_end: true
     arema_steam: false
     residual_threshold: 0.2      # alarm when a sensor's |measured - twin| passes this fraction of its max |static|
+    measured_linger: 2.0         # after the final step, take late readings until none came for this many s
+    measured_timeout: 10.0       # ... and wait up to this many s for readings still due by the twin's end
     absolute_diagnostics: false  # true: publish on /diagnostics (where diagnostic_aggregator looks), not <ns>/diagnostics

@@ -1,0 +1,137 @@
+"""Measured readings that come late, and readings that stop: the monitor waits for readings due by
+the twin's end however late they come (up to ``measured_timeout``), and marks the sensors whose
+readings stopped short instead of reporting their envelopes as if they were whole.
+
+The feeder of test_ros_measured, with two changes:
+* SG-9 and LC-3: their readings after step HOLD_FROM are held back until HOLD s after the twin's
+  final response, longer than ``measured_linger`` (as a reading lost on the way and repaired at
+  the writer's next heartbeat, Fast DDS: up to 3 s, holds back those after it);
+* LVDT-3: its readings stop after step STOP_AFTER.
+
+And the recorder is stopped (SIGSTOP) from the twin's final response for REC_STOP s, longer than
+the monitor's wait: the monitor must not exit before the recorder has acknowledged its last
+envelope and diagnostics (a writer that has gone repairs nothing).
+"""
+import os
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from bridge_sim.case import Case
+from bridge_sim.ros import launcher, mcap_io
+from bridge_sim.ros.monitor_node import static_reference_from_scenario
+from test_ros_measured import EVERY, SCENARIO, SENSORS, SPEED, Feeder
+
+HOLD_FROM, STOP_AFTER = 100, 200
+HOLD = 3.0                          # s after the final response; measured_linger is 2 s
+TIMEOUT = 6.0                       # the monitor's measured_timeout here
+REC_STOP = TIMEOUT + 2.0            # s the recorder is stopped for, from the final response
+
+
+class LateFeeder(Feeder):
+    def __init__(self, ref, n_steps):
+        super().__init__(ref)
+        self.n_steps, self.held, self.final_at = n_steps, [], None
+        self.released_at = self.recorder_stopped = self.recorder_resumed = self.monitor_exited = None
+
+    def on_response(self, msg):
+        if msg.step == self.n_steps:
+            self.final_at = time.monotonic()
+        super().on_response(msg)
+
+    def send(self, msg, name, quantity, target, value, twin, queue=None):
+        if name == "LVDT-3" and msg.step > STOP_AFTER:
+            return                                     # this sensor has stopped
+        held = name != "LVDT-3" and msg.step > HOLD_FROM
+        super().send(msg, name, quantity, target, value, twin, self.held if held else None)
+
+    def poll(self, system, codes):
+        if self.final_at is not None and self.recorder_stopped is None:
+            os.killpg(system.procs["recorder"].pid, signal.SIGSTOP)
+            self.recorder_stopped = time.monotonic()
+        if self.recorder_stopped is not None and self.recorder_resumed is None \
+                and time.monotonic() - self.recorder_stopped > REC_STOP:
+            os.killpg(system.procs["recorder"].pid, signal.SIGCONT)
+            self.recorder_resumed = time.monotonic()
+        if self.monitor_exited is None and codes.get("monitor") is not None:
+            self.monitor_exited = time.monotonic()
+        if self.final_at is not None and self.held and time.monotonic() - self.final_at > HOLD:
+            self.pending += self.held
+            self.held = []
+            self.released_at = time.monotonic()
+        self.flush()
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("measured_late") / "run"
+    ref = static_reference_from_scenario(str(SCENARIO), SPEED, "bounce_roll")
+    feeder = LateFeeder(ref, Case(str(SCENARIO), SPEED, "bounce_roll").n_steps)
+    system = launcher.RosSystem(str(SCENARIO), SPEED, "bounce_roll", out,
+                                bridge_params={"wait_for_nodes": [launcher.COLLECTOR, "feeder", "feeder_gate"]},
+                                monitor_params={"measured_timeout": TIMEOUT})
+    try:
+        system._init_local()
+        system.add_node(feeder.make)
+        system.run(240.0, on_poll=feeder.poll)
+        from rclpy.duration import Duration
+        feeder.pub.wait_for_all_acked(Duration(seconds=10))
+    finally:
+        if feeder.recorder_stopped is not None and system.procs["recorder"].poll() is None:
+            os.killpg(system.procs["recorder"].pid, signal.SIGCONT)      # never leave it stopped
+        if feeder.gate is not None:
+            feeder.gate.destroy_node()
+        system.close()
+    return out, mcap_io.BagReader(out / launcher.RECORDING), feeder
+
+
+def test_late_readings_due_by_the_end_are_taken(run):
+    out, reader, feeder = run
+    assert feeder.released_at is not None and feeder.released_at - feeder.final_at > HOLD
+    n = feeder.n_steps // EVERY + 1
+    last = [r.message for r in reader.messages(["/measured_envelope"])][-1]
+    assert list(last.sensors) == [s[0] for s in SENSORS]
+    assert list(last.readings) == [n, n, STOP_AFTER // EVERY + 1]
+    # the envelopes are those of every reading sent, the held ones included
+    for k, (name, _, _) in enumerate(SENSORS):
+        value = np.array([v for _, v, _ in feeder.sent[name]])
+        assert last.measured_max[k] == value.max() and last.measured_min[k] == value.min()
+    # SG-9's largest reading is among those held back: without them its impact would be lower
+    sg = feeder.sent["SG-9"]
+    assert max(sg, key=lambda r: r[1])[0] > HOLD_FROM
+
+
+def test_a_sensor_that_stopped_short_is_marked(run):
+    out, reader, feeder = run
+    log = (out / "logs" / "monitor.log").read_text()
+    end_s = feeder.n_steps * (float(next(reader.messages(["/bridge_model"])).message.dt))
+    due = (feeder.n_steps - STOP_AFTER) // EVERY             # 210, 220, ... up to the final step
+    assert f"did not come within {TIMEOUT:g} s: LVDT-3 (latest at " in log, log
+    assert f"every {EVERY * end_s / feeder.n_steps:.6g} s: {due} due by {end_s:.6g} s)" in log, log
+    assert f"stopped waiting for due readings after {TIMEOUT:g} s: {2 * (feeder.n_steps // EVERY + 1) + STOP_AFTER // EVERY + 1}" \
+           " measured readings from 3 sensors (0 rejected)" in log, log
+    summary = [s for r in reader.messages(["/diagnostics"]) for s in r.message.status
+               if s.name == "bridge_sim: measured"][-1]
+    values = {v.key: v.value for v in summary.values}
+    assert values["stopped_short"] == "LVDT-3"
+    assert "readings stopped short of the twin's end: LVDT-3" in summary.message
+    assert summary.level == b"\x02"          # SG-9 above the AREMA limit: ERROR (being short is WARN)
+
+
+def test_the_monitor_exits_once_its_last_messages_are_acknowledged(run):
+    """The monitor gave up on LVDT-3 while the recorder was stopped: it waited for the recorder,
+    and the recording holds its last word (the diagnostics naming the sensor that stopped short,
+    the envelope with every reading taken)."""
+    out, reader, feeder = run
+    assert feeder.recorder_stopped - feeder.final_at < 0.5
+    assert feeder.monitor_exited > feeder.recorder_resumed
+    log = (out / "logs" / "monitor.log").read_text()
+    assert "not every subscriber acknowledged" not in log, log
+    env = [r.message for r in reader.messages(["/measured_envelope"])]
+    assert reader.topics["/measured_envelope"].message_count == len(env)
+    n = feeder.n_steps // EVERY + 1
+    assert list(env[-1].readings) == [n, n, STOP_AFTER // EVERY + 1]
+    monitor_diag = [s for r in reader.messages(["/diagnostics"]) for s in r.message.status if s.name == "bridge_sim: measured"]
+    assert {v.key: v.value for v in monitor_diag[-1].values}["stopped_short"] == "LVDT-3"
