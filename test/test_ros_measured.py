@@ -87,26 +87,33 @@ class Feeder:
                                           QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
 
 
-@pytest.fixture(scope="module")
-def run(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("measured")
-    scenario = SCENARIO
-    ref = static_reference_from_scenario(str(scenario), SPEED, "bounce_roll")
-    feeder = Feeder(ref)
-    out = tmp / "run"
-    system = launcher.RosSystem(str(scenario), SPEED, "bounce_roll", out,
-                                bridge_params={"wait_for_nodes": [launcher.COLLECTOR, "feeder", "feeder_gate"]})
+def run_twin(out, feeder, on_poll=None, before_close=None, **options):
+    """Run the twin of SCENARIO at SPEED with ``feeder`` in this process; the recording's reader.
+    ``before_close(system)`` runs before the system is closed, whatever happened."""
+    system = launcher.RosSystem(str(SCENARIO), SPEED, "bounce_roll", out,
+                                bridge_params={"wait_for_nodes": [launcher.COLLECTOR, "feeder", "feeder_gate"]},
+                                **options)
     try:
         system._init_local()
         system.add_node(feeder.make)
-        system.run(240.0, on_poll=feeder.flush)
+        system.run(240.0, on_poll=on_poll or feeder.flush)
         from rclpy.duration import Duration
         feeder.pub.wait_for_all_acked(Duration(seconds=10))
     finally:
+        if before_close is not None:
+            before_close(system)
         if feeder.gate is not None:
             feeder.gate.destroy_node()
         system.close()
-    return out, mcap_io.BagReader(out / launcher.RECORDING), feeder, ref
+    return mcap_io.BagReader(out / launcher.RECORDING)
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    ref = static_reference_from_scenario(str(SCENARIO), SPEED, "bounce_roll")
+    feeder = Feeder(ref)
+    out = tmp_path_factory.mktemp("measured") / "run"
+    return out, run_twin(out, feeder), feeder, ref
 
 
 def test_every_reading_reached_the_monitor_and_the_recording(run):

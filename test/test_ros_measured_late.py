@@ -20,9 +20,8 @@ import numpy as np
 import pytest
 
 from bridge_sim.case import Case
-from bridge_sim.ros import launcher, mcap_io
 from bridge_sim.ros.monitor_node import static_reference_from_scenario
-from test_ros_measured import EVERY, SCENARIO, SENSORS, SPEED, Feeder
+from test_ros_measured import EVERY, SCENARIO, SENSORS, SPEED, Feeder, run_twin
 
 HOLD_FROM, STOP_AFTER = 100, 200
 HOLD = 3.0                          # s after the final response; measured_linger is 2 s
@@ -69,22 +68,12 @@ def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("measured_late") / "run"
     ref = static_reference_from_scenario(str(SCENARIO), SPEED, "bounce_roll")
     feeder = LateFeeder(ref, Case(str(SCENARIO), SPEED, "bounce_roll").n_steps)
-    system = launcher.RosSystem(str(SCENARIO), SPEED, "bounce_roll", out,
-                                bridge_params={"wait_for_nodes": [launcher.COLLECTOR, "feeder", "feeder_gate"]},
-                                monitor_params={"measured_timeout": TIMEOUT})
-    try:
-        system._init_local()
-        system.add_node(feeder.make)
-        system.run(240.0, on_poll=feeder.poll)
-        from rclpy.duration import Duration
-        feeder.pub.wait_for_all_acked(Duration(seconds=10))
-    finally:
+
+    def resume(system):                  # never leave the recorder stopped
         if feeder.recorder_stopped is not None and system.procs["recorder"].poll() is None:
-            os.killpg(system.procs["recorder"].pid, signal.SIGCONT)      # never leave it stopped
-        if feeder.gate is not None:
-            feeder.gate.destroy_node()
-        system.close()
-    return out, mcap_io.BagReader(out / launcher.RECORDING), feeder
+            os.killpg(system.procs["recorder"].pid, signal.SIGCONT)
+    reader = run_twin(out, feeder, feeder.poll, resume, monitor_params={"measured_timeout": TIMEOUT})
+    return out, reader, feeder
 
 
 def test_late_readings_due_by_the_end_are_taken(run):
