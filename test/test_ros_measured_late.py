@@ -3,14 +3,16 @@ the twin's end however late they come (up to ``measured_timeout``), and marks th
 readings stopped short instead of reporting their envelopes as if they were whole.
 
 The feeder of test_ros_measured, with two changes:
-* SG-9 and LC-3: their readings after step HOLD_FROM are held back until HOLD s after the twin's
-  final response, longer than ``measured_linger`` (as a reading lost on the way and repaired at
-  the writer's next heartbeat, Fast DDS: up to 3 s, holds back those after it);
+* SG-9 and LC-3: their readings after step HOLD_FROM are held back until HOLD s after the
+  monitor's final envelope, longer than ``measured_linger`` (as a reading lost on the way and
+  repaired at the writer's next heartbeat, Fast DDS: up to 3 s, holds back those after it);
 * LVDT-3: its readings stop after step STOP_AFTER.
 
-And the recorder is stopped (SIGSTOP) from the twin's final response for REC_STOP s, longer than
-the monitor's wait: the monitor must not exit before the recorder has acknowledged its last
-envelope and diagnostics (a writer that has gone repairs nothing).
+And the recorder is stopped (SIGSTOP) over the moment the monitor gives up on LVDT-3 (TIMEOUT s
+after its end): the monitor must not exit before the recorder has acknowledged its last envelope
+and diagnostics (a writer that has gone repairs nothing). The recorder is stopped only once all
+else is quiet: a reader frozen under traffic can lose its shared-memory port for good (Fast DDS;
+seen here when the stop began during the run).
 """
 import os
 import signal
@@ -20,25 +22,31 @@ import numpy as np
 import pytest
 
 from bridge_sim.case import Case
+from bridge_sim.ros import topics
 from bridge_sim.ros.monitor_node import static_reference_from_scenario
 from test_ros_measured import EVERY, SCENARIO, SENSORS, SPEED, Feeder, run_twin
 
 HOLD_FROM, STOP_AFTER = 100, 200
-HOLD = 3.0                          # s after the final response; measured_linger is 2 s
+HOLD = 3.0                          # s after the monitor's end; measured_linger is 2 s
 TIMEOUT = 6.0                       # the monitor's measured_timeout here
-REC_STOP = TIMEOUT + 2.0            # s the recorder is stopped for, from the final response
+QUIET = 1.5                         # s after the release before the recorder is stopped
 
 
 class LateFeeder(Feeder):
     def __init__(self, ref, n_steps):
         super().__init__(ref)
-        self.n_steps, self.held, self.final_at = n_steps, [], None
+        self.n_steps, self.held, self.monitor_end = n_steps, [], None
         self.released_at = self.recorder_stopped = self.recorder_resumed = self.monitor_exited = None
 
-    def on_response(self, msg):
-        if msg.step == self.n_steps:
-            self.final_at = time.monotonic()
-        super().on_response(msg)
+    def make(self, ctx, ns, cli_args):
+        node = super().make(ctx, ns, cli_args)
+        from bridge_sim_msgs.msg import ImpactEnvelope
+        node.create_subscription(ImpactEnvelope, topics.IMPACT_ENVELOPE, self.on_envelope, topics.lockstep_qos())
+        return node
+
+    def on_envelope(self, msg):
+        if msg.step == self.n_steps and self.monitor_end is None:
+            self.monitor_end = time.monotonic()          # the monitor's final step: its wait begins
 
     def send(self, msg, name, quantity, target, value, twin, queue=None):
         if name == "LVDT-3" and msg.step > STOP_AFTER:
@@ -47,19 +55,20 @@ class LateFeeder(Feeder):
         super().send(msg, name, quantity, target, value, twin, self.held if held else None)
 
     def poll(self, system, codes):
-        if self.final_at is not None and self.recorder_stopped is None:
-            os.killpg(system.procs["recorder"].pid, signal.SIGSTOP)
-            self.recorder_stopped = time.monotonic()
-        if self.recorder_stopped is not None and self.recorder_resumed is None \
-                and time.monotonic() - self.recorder_stopped > REC_STOP:
-            os.killpg(system.procs["recorder"].pid, signal.SIGCONT)
-            self.recorder_resumed = time.monotonic()
-        if self.monitor_exited is None and codes.get("monitor") is not None:
-            self.monitor_exited = time.monotonic()
-        if self.final_at is not None and self.held and time.monotonic() - self.final_at > HOLD:
+        since = None if self.monitor_end is None else time.monotonic() - self.monitor_end
+        if since is not None and self.held and since > HOLD:
             self.pending += self.held
             self.held = []
             self.released_at = time.monotonic()
+        recorder = system.procs["recorder"].pid
+        if self.released_at is not None and self.recorder_stopped is None and since > HOLD + QUIET:
+            os.killpg(recorder, signal.SIGSTOP)
+            self.recorder_stopped = time.monotonic()
+        if self.recorder_stopped is not None and self.recorder_resumed is None and since > TIMEOUT + QUIET:
+            os.killpg(recorder, signal.SIGCONT)
+            self.recorder_resumed = time.monotonic()
+        if self.monitor_exited is None and codes.get("monitor") is not None:
+            self.monitor_exited = time.monotonic()
         self.flush()
 
 
@@ -78,7 +87,7 @@ def run(tmp_path_factory):
 
 def test_late_readings_due_by_the_end_are_taken(run):
     out, reader, feeder = run
-    assert feeder.released_at is not None and feeder.released_at - feeder.final_at > HOLD
+    assert feeder.released_at is not None and feeder.released_at - feeder.monitor_end > HOLD
     n = feeder.n_steps // EVERY + 1
     last = [r.message for r in reader.messages(["/measured_envelope"])][-1]
     assert list(last.sensors) == [s[0] for s in SENSORS]
@@ -114,7 +123,7 @@ def test_the_monitor_exits_once_its_last_messages_are_acknowledged(run):
     and the recording holds its last word (the diagnostics naming the sensor that stopped short,
     the envelope with every reading taken)."""
     out, reader, feeder = run
-    assert feeder.recorder_stopped - feeder.final_at < 0.5
+    assert feeder.recorder_stopped - feeder.monitor_end < TIMEOUT < feeder.recorder_resumed - feeder.monitor_end
     assert feeder.monitor_exited > feeder.recorder_resumed
     log = (out / "logs" / "monitor.log").read_text()
     assert "not every subscriber acknowledged" not in log, log
