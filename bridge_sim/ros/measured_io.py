@@ -13,6 +13,7 @@ import time
 import numpy as np
 
 from ..arema import ERROR, OK, WARN
+from ..errors import InputError
 from ..measured import MeasuredMonitor
 from . import topics
 
@@ -33,7 +34,6 @@ class MeasuredInput:
                                "seconds for readings still due by the twin's final time (a sensor's next reading, "
                                "at its last interval); then stop, and mark the sensors that stopped short (WARN).")
         self.last_wall = None
-        from ..errors import InputError
         if not self.threshold > 0:
             raise InputError("<parameter>", "residual_threshold", f"must be > 0, got {self.threshold}")
         for key, value in (("measured_linger", self.linger), ("measured_timeout", self.timeout)):
@@ -79,13 +79,12 @@ class MeasuredInput:
 
     def stop_waiting(self):
         """The wait after the final step is over: the sensors whose due readings did not come are
-        logged and marked (WARN in the summary status). Returns the summary line."""
+        logged and marked (WARN in the summary status)."""
         self.short = self.core.due(self.end_ns) if self.end_ns is not None else []
         if self.short:
             self.node.get_logger().warn(
                 f"measured readings still due at the twin's end did not come within {self.timeout:g} s: "
                 f"{self.short_text()}; their envelopes hold only the readings that came")
-        return self.summary()
 
     def short_text(self):
         return "; ".join(f"{name} (latest at {t / 1e9:.6g} s, every {dt / 1e9:.6g} s: {n} due by "

@@ -350,12 +350,12 @@ class MonitorNode(ManagedNode):
         final step: stop once late measured readings have stopped coming."""
         self._watch_bridge()
         if self.ended and self.exit_at_end and not self.done and not self.measured.lingers():
-            summary = self.measured.stop_waiting()
-            self.measured.publish(self.step, self.stamp, self.model_hash)
-            self.publish_diagnostics()
             m = self.measured
+            m.stop_waiting()
+            m.publish(self.step, self.stamp, self.model_hash)
+            self.publish_diagnostics()
             self.get_logger().info((f"stopped waiting for due readings after {m.timeout:g} s" if m.short else
-                                    f"no late readings for {m.linger:g} s") + f": {summary}")
+                                    f"no late readings for {m.linger:g} s") + f": {m.summary()}")
             self.done = True
 
     def fail(self, text):
@@ -409,7 +409,7 @@ class MonitorNode(ManagedNode):
         for one repair, as the bridge gives its responses."""
         if not self.context.ok():
             return
-        pubs = [self.pub_env, self.pub_diag] + ([self.measured.pub] if hasattr(self, "measured") else [])
+        pubs = [self.pub_env, self.pub_diag, self.measured.pub]          # configured: it ran
         self.flush(pubs, timeout if self.partial is None else min(timeout, 4.0))
 
 
