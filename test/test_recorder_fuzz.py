@@ -278,3 +278,35 @@ def test_a_response_beyond_the_final_step_before_the_model_does_not_end_the_reco
     assert code == 0, log
     assert f"final step {T.N_STEPS - 1} recorded" in log and str(2 ** 64 - 1) not in log, log
     _counts_are_the_run_and(tmp_path / "bag", feeder, "/bridge_response")
+
+
+def test_a_bridge_leaving_without_its_model_is_named_as_the_cause(tmp_path):
+    """A run whose BridgeModel never reached the recorder (it gives the final step): when the
+    bridge leaves the graph, the recorder fails saying that the model did not come, not only
+    that the bridge left early; what came is in the bag."""
+    proc = T._recorder(tmp_path, tmp_path / "bag", ["-p", "bridge_node:=feeder", "-p", "end_timeout:=2.0"])
+    feeder = T.Feeder()
+    from rclpy.duration import Duration
+    try:
+        feeder.wait_matched()
+        for topic, msg, _ in feeder.msgs:
+            if topic != "/bridge_model":
+                feeder.pubs[topic].publish(msg)
+        for p in feeder.pubs.values():
+            assert p.wait_for_all_acked(Duration(seconds=10))
+        code_before = proc.poll()                         # the run's last step alone does not end it
+    finally:
+        feeder.close()                                    # the "bridge" leaves the graph
+    try:
+        code = proc.wait(30)
+    finally:
+        T._stop(proc, signal.SIGKILL, 5)
+    log = (tmp_path / "recorder.log").read_text()
+    assert code_before is None and code == 1, log
+    assert (f"the bridge left the graph before the final step (recorded up to step {T.N_STEPS - 1}); "
+            "no /bridge_model came, so the final step was not known (set n_steps to give it)") in log, log
+    from rosbags.highlevel import AnyReader
+    with AnyReader([tmp_path / "bag"]) as r:
+        counts = {c.topic: c.msgcount for c in r.connections}
+    assert counts["/bridge_response"] == sum(1 for t, _, _ in feeder.msgs if t == "/bridge_response")
+    assert "/bridge_model" not in counts

@@ -439,16 +439,19 @@ class BridgeNode(ManagedNode):
     def finish(self, timeout=15.0):
         """Flush every reliable publisher (so the last messages reach everyone, a lost sample's
         repair included: Fast DDS repairs at its next heartbeat, up to 3 s) and report. After a
-        failure only the diagnostics (1 s) and the responses (4 s, one repair) are flushed: a dead
-        peer never acknowledges."""
-        pubs = (self.pub_resp, self.pub_kin, self.pub_clock, self.pub_diag, self.pub_state)
+        failure only the diagnostics (1 s), the responses and the model (4 s, one repair) are
+        flushed: a dead peer never acknowledges."""
+        # the model and tf_static too: latched, sent once, and a recorder that lost the model on
+        # the way (repaired at a heartbeat) cannot tell the final step without it
+        pubs = (self.pub_resp, self.pub_kin, self.pub_clock, self.pub_diag, self.pub_state, self.pub_model, self.pub_tf)
         waits = (timeout,) * len(pubs)
         if self.error is None:
             self._diagnostics(DiagnosticStatus.OK, f"finished at step {self.step}")
         else:
-            # the diagnostics briefly; the responses long enough for one repair of a lost sample
-            # (their listeners, the monitor and the recorder, are alive: they end on the ERROR)
-            pubs, waits = (self.pub_diag, self.pub_resp), (min(timeout, 1.0), min(timeout, 4.0))
+            # the diagnostics briefly; the responses and the model long enough for one repair of a
+            # lost sample (their listeners, the monitor and the recorder, are alive: they end on the ERROR)
+            pubs = (self.pub_diag, self.pub_resp, self.pub_model)
+            waits = (min(timeout, 1.0), min(timeout, 4.0), min(timeout, 4.0))
             self._tell_listeners()
         self.flush(pubs, waits)
 

@@ -401,7 +401,9 @@ class RecorderNode(ManagedNode):
         elif self.seen_bridge:
             self.drain()                   # what DDS has delivered belongs in the bag (the final step, maybe)
             if not self.ended and not self.done:
-                self.fail(f"the bridge left the graph before the final step (recorded up to step {self.last_step})")
+                why = "" if self.final_step is not None else (
+                    f"; no {self.model_topic} came, so the final step was not known (set n_steps to give it)")
+                self.fail(f"the bridge left the graph before the final step (recorded up to step {self.last_step}){why}")
 
     def _now_ns(self):
         if self.get_parameter("use_sim_time").value:
