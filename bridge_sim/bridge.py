@@ -183,6 +183,18 @@ class BridgeModel:
         self.K_full, self.M_full = K, M
         if self.n == 0:
             raise InputError(self.spec.file, "supports", "no vertical DOF is free: every deck joint is a support")
+        # A dynamic reduction (IRS, SEREP) is not the static condensation: its stiffness and its
+        # slave shapes differ from the full model's statics. Its statics come from the static
+        # condensation on the same masters, T_s = guyan (exact for loads at the masters, which the
+        # wheel loads are), and its responses are corrected to them (response_map, rate_maps).
+        self.corrected = self.kind == "truss" and method in ("irs", "modal")
+        if self.corrected:
+            Ts = condensation.guyan(K, vmask)
+            Ks = Ts.T @ K @ Ts
+            self.K_static = 0.5 * (Ks + Ks.T)
+            self.R_static, self.Ju_static = R @ Ts, Ju @ Ts
+        else:
+            self.K_static, self.R_static, self.Ju_static = self.K, self.R, self.Ju
 
     def _identities(self):
         """Ids, planes, positions, kinds and section properties of the joints and members, near plane first."""
@@ -326,21 +338,59 @@ class BridgeModel:
     def response_map(self):
         """The one linear map from DOF displacements to every response, transposed for ``D @ map``:
         (n, 2 nj + nm), columns [joint deflection (down +, as R-447 prints it) | member force |
-        joint x displacement], nj joints and nm members of both planes (built once)."""
+        joint x displacement], nj joints and nm members of both planes (built once).
+
+        Full model, Guyan and girders: the kinematic map [−Jv; R; Ju] (of D expanded by T). A dynamic
+        reduction (IRS, SEREP: ``corrected``) adds the static correction of the mode-acceleration
+        method: with F = K D + C V + M A the load the working system is in equilibrium with, the
+        response is that of the full model's static solution under F plus the reduced model's own
+        dynamic part, r = Rs Ks⁻¹ F + Rt (D − K⁻¹ F) (Rs, Ks: the static condensation; Rt: through T).
+        This map is D's share, Rs Ks⁻¹ K; :meth:`rate_maps` give V's and A's. A state at rest
+        (V = A = 0) gets the full model's statics exactly, whatever the reduction."""
         m = getattr(self, "_response_map", None)
         if m is None:
-            m = self._response_map = np.ascontiguousarray(np.vstack([-self.Jv, self.R, self.Ju]).T)
+            if self.corrected:
+                m = self._output_rows(static=True) @ sla.cho_solve(self._static_factor(), self.K)
+            else:
+                m = self._output_rows()
+            m = self._response_map = np.ascontiguousarray(m.T)
         return m
 
-    def response(self, D, count=None):
+    def _output_rows(self, static=False):
+        """[−Jv; R; Ju]: the responses of the DOFs expanded by T, or by the static condensation."""
+        return np.vstack([-self.Jv, self.R_static, self.Ju_static] if static else [-self.Jv, self.R, self.Ju])
+
+    def rate_maps(self):
+        """(V map, A map), each (n, 2 nj + nm) like :meth:`response_map`, of a ``corrected`` model:
+        G C and G M transposed, G = Rs Ks⁻¹ − Rt K⁻¹, the velocities' and accelerations' share of
+        the static correction; None for a model whose responses are D's alone."""
+        if not self.corrected:
+            return None
+        m = getattr(self, "_rate_maps", None)
+        if m is None:
+            eye = np.eye(self.n)
+            G = (self._output_rows(static=True) @ sla.cho_solve(self._static_factor(), eye)
+                 - self._output_rows() @ sla.cho_solve(self._factor(), eye))
+            m = self._rate_maps = (np.ascontiguousarray((G @ self.C).T), np.ascontiguousarray((G @ self.M).T))
+        return m
+
+    def response(self, D, count=None, rates=None):
         """Responses of DOF displacements D (..., n): (..., k), the first `count` columns of
-        :meth:`response_map` (default: all; len(joint_ids) + len(member_ids): deflections and forces)."""
+        :meth:`response_map` (default: all; len(joint_ids) + len(member_ids): deflections and forces).
+        rates: the DOF velocities and accelerations (V, A) of the same state, which a ``corrected``
+        model's responses depend on too (:meth:`rate_maps`); without them D is taken at rest."""
         from .integrators import rowdot          # row by row: a case's bits do not depend on its batch
         cols = getattr(self, "_response_cols", None)
         if cols is None or cols[0] != count:
-            m = self.response_map()
-            self._response_cols = cols = (count, m if count is None else np.ascontiguousarray(m[:, :count]))
-        return rowdot(D, cols[1])
+            maps = (self.response_map(),) + (self.rate_maps() or ())
+            self._response_cols = cols = (count, [m if count is None else np.ascontiguousarray(m[:, :count])
+                                                  for m in maps])
+        maps = cols[1]
+        out = rowdot(D, maps[0])
+        if self.corrected and rates is not None:
+            out += rowdot(rates[0], maps[1])
+            out += rowdot(rates[1], maps[2])
+        return out
 
     def split_response(self, out):
         """(joint deflection, joint x displacement, member force, member stress) of responses (..., k)."""
@@ -348,20 +398,39 @@ class BridgeModel:
         force = out[..., nj:nj + nm]
         return out[..., :nj], out[..., nj + nm:], force, self.member_stress(force)
 
-    def joint_deflection(self, D):
-        """Vertical deflection, down positive (as R-447 prints it), for DOF vectors D (..., n)."""
-        return self.response(D, len(self.joint_ids))
+    def joint_deflection(self, D, rates=None):
+        """Vertical deflection, down positive (as R-447 prints it), for DOF vectors D (..., n)
+        (rates: as in :meth:`response`)."""
+        return self.response(D, len(self.joint_ids), rates)
 
-    def member_force(self, D):
+    def member_force(self, D, rates=None):
         """Axial force (truss, N, tension positive) or midpoint sagging moment (girder, N m)."""
-        return self.split_response(self.response(D, len(self.joint_ids) + len(self.member_ids)))[2]
+        return self.split_response(self.response(D, len(self.joint_ids) + len(self.member_ids), rates))[2]
 
     def member_stress(self, force):
         return force / self.stress_divisor
 
-    def static(self, F):
-        """Static solution K D = F for F (..., n)."""
+    def _factor(self):
         cho = getattr(self, "_cho", None)
         if cho is None:
             cho = self._cho = sla.cho_factor(self.K)
-        return sla.cho_solve(cho, np.asarray(F).T).T
+        return cho
+
+    def _static_factor(self):
+        if not self.corrected:
+            return self._factor()
+        cho = getattr(self, "_cho_static", None)
+        if cho is None:
+            cho = self._cho_static = sla.cho_factor(self.K_static)
+        return cho
+
+    def static(self, F):
+        """Static solution K D = F of the working system for F (..., n) (a dynamic reduction's own
+        equilibrium: the state a run starts from)."""
+        return sla.cho_solve(self._factor(), np.asarray(F).T).T
+
+    def exact_static(self, F):
+        """The full model's static displacements at the DOFs of the working system under loads F
+        (..., n) at them: Ks D = F with the static condensation Ks (K itself unless ``corrected``).
+        With R_static and Ju_static they give the full model's member forces and x displacements."""
+        return sla.cho_solve(self._static_factor(), np.asarray(F).T).T

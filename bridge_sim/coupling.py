@@ -174,6 +174,12 @@ class BridgeComponent:
     def displacement(self):
         return self.state[0]
 
+    @property
+    def rates(self):
+        """DOF velocities and accelerations (V, A) at step n, as the integrator knows them then
+        (central difference: V estimated, A of step n - 1; integrators.CentralDifference.kinematics)."""
+        return self.integ.kinematics(self.state)[1:]
+
     def keep(self, mask):
         """Go on with only the cases in `mask` (the others have finished)."""
         self.speeds = self.speeds[mask]
@@ -346,15 +352,21 @@ def _envelope(values, active, rows, mx, mn):
 
 
 @njit(cache=True)
-def _respond_envelope(D, RT, rows_nz, vals_nz, out, active, rows, mx, mn):
-    """out = D @ RT (BridgeModel.response: the same map, the same sums) and the running envelopes
-    of it, in one compiled call (it runs every step). With the map's nonzeros (rows_nz, vals_nz,
-    integrators.ellpack: a truss's member force reads four DOFs, a deflection one) only those are
-    summed, to the same bits."""
+def _respond_envelope(D, V, A, RT, VT, AT, rows_nz, vals_nz, out, tmp, active, rows, mx, mn):
+    """out = D @ RT (+ V @ VT + A @ AT for a model with rate maps) (BridgeModel.response: the same
+    maps, the same sums) and the running envelopes of it, in one compiled call (it runs every step).
+    With the map's nonzeros (rows_nz, vals_nz, integrators.ellpack: a truss's member force reads
+    four DOFs, a deflection one) only those are summed, to the same bits. VT empty: no rate maps."""
     if rows_nz.shape[0]:
         sparse_rowdot_into(D, rows_nz, vals_nz, out)
     else:
         rowdot_into(D, RT, out)
+    if VT.shape[0]:
+        for X, XT in ((V, VT), (A, AT)):
+            rowdot_into(X, XT, tmp)
+            for s in range(out.shape[0]):
+                for i in range(out.shape[1]):
+                    out[s, i] += tmp[s, i]
     _envelope(out, active, rows, mx, mn)
 
 
@@ -383,19 +395,36 @@ class Recorder:
         self.env = {"joint_max": self.env_max[:, :nj], "joint_min": self.env_min[:, :nj],
                     "member_max": self.env_max[:, nj:], "member_min": self.env_min[:, nj:]}
         RT = np.ascontiguousarray(model.response_map()[:, :self.n_out])     # BridgeModel.response's columns
+        rates = model.rate_maps()
+        if rates is not None:
+            rates = tuple(np.ascontiguousarray(m[:, :self.n_out]) for m in rates)
+        else:
+            rates = (np.zeros((0, self.n_out)),) * 2
         nz = ellpack(RT)
-        self._map = (RT,) + (nz if nz is not None else (np.zeros((0, 1), np.int64), np.zeros((0, 1))))
+        self._map = (RT,) + rates + (nz if nz is not None else (np.zeros((0, 1), np.int64), np.zeros((0, 1))))
         self._out = np.empty((S, self.n_out))                                   # the responses of the step
+        self._tmp = np.empty((S, self.n_out)) if model.corrected else self._out[:0]
         self._all = np.arange(S)
 
-    def record(self, n, t, D, active, body=None, contact=None, rows=None):
-        """Record step n of the cases `rows` (default: all), whose DOF states are D."""
+    def record(self, n, t, D, active, body=None, contact=None, rows=None, rates=None):
+        """Record step n of the cases `rows` (default: all), whose DOF states are D; rates: their
+        DOF velocities and accelerations (V, A), which a ``corrected`` model's responses need
+        (BridgeModel.response)."""
         if rows is None:
             rows = self._all
         D = np.ascontiguousarray(D, float)          # no copy when it already is
         out = self._out[:D.shape[0]]
-        _respond_envelope(D, *self._map, out, np.asarray(active, bool), np.asarray(rows, np.int64), self.env_max,
-                          self.env_min)
+        if self.model.corrected:
+            if rates is None:
+                raise ValueError("a dynamically condensed model's responses need the DOF velocities and "
+                                 "accelerations (rates) of the state")
+            V, A = (np.ascontiguousarray(x, float) for x in rates)
+            tmp = self._tmp[:D.shape[0]]
+        else:
+            V = A = D
+            tmp = self._tmp
+        _respond_envelope(D, V, A, *self._map, out, tmp, np.asarray(active, bool), np.asarray(rows, np.int64),
+                          self.env_max, self.env_min)
         if self.history:
             self.t[n] = t
             self.joint[n, rows] = out[:, self.joint_sel]
@@ -426,7 +455,8 @@ def run_partitioned(case, scenario, ic, recorder, progress=None):
     active = np.ones(rows.size, bool)              # every row in the batch: a case leaves it after its last step
     for n in range(n_max + 1):
         contact = vehicles.take(n, exchange.kinematics())       # bridge -> vehicles: wheel kinematics
-        _record(recorder, n, case, exchange.displacement, vehicles.component, contact, rows=rows, active=active)
+        _record(recorder, n, case, exchange.displacement, vehicles.component, contact, rows=rows, active=active,
+                rates=exchange.response_rates)
         if n == n_max:
             break
         if n >= next_finish:
@@ -445,13 +475,16 @@ def run_partitioned(case, scenario, ic, recorder, progress=None):
     return tensile
 
 
-def _record(recorder, n, case, D, vehicles, forces, body=None, rows=None, active=None):
+def _record(recorder, n, case, D, vehicles, forces, body=None, rows=None, active=None, rates=None):
     r = np.arange(D.shape[0]) if rows is None else rows
     if active is None:
         active = n <= case.n_steps[r]
     if body is None and recorder.vehicle_history:
         body = vehicles.body_state()[0]
-    recorder.record(n, n * case.dt, D, active, body, forces, rows=r)
+    if rates is None:                  # (a full or statically condensed model: D alone)
+        recorder.record(n, n * case.dt, D, active, body, forces, rows=r)
+    else:
+        recorder.record(n, n * case.dt, D, active, body, forces, rows=r, rates=rates)
 
 
 def run_monolithic(case, scenario, ic, recorder, progress=None):
@@ -527,7 +560,8 @@ def run_monolithic(case, scenario, ic, recorder, progress=None):
             force = force + mu * rdd + k * r + c * rd
         if step > 0:
             tensile[0] += force < 0
-        _record(recorder, step, case, x[None, :n], None, force[None], body=x[None, n:].reshape(1, V, 3))
+        _record(recorder, step, case, x[None, :n], None, force[None], body=x[None, n:].reshape(1, V, 3),
+                rates=(v_now[None, :n], a[None, :n]) if model.corrected else None)
         if step == n_max:
             break
         if explicit:

@@ -206,9 +206,15 @@ class Exchange:
         """DOF displacements at step n, (S, n_dof)."""
         return self.bridge.displacement
 
+    @property
+    def response_rates(self):
+        """The DOF velocities and accelerations (V, A) at step n (``BridgeComponent.rates``) when the
+        model's responses depend on them (a dynamic condensation, ``BridgeModel.response``), else None."""
+        return self.bridge.rates if self.model.corrected else None
+
     def response(self, count=None):
         """Responses at step n through the model's one map (``BridgeModel.response``)."""
-        return self.model.response(self.bridge.displacement, count)
+        return self.model.response(self.bridge.displacement, count, self.response_rates)
 
     # ------------------------------------------------------------ batch
     def keep(self, mask):

@@ -24,9 +24,11 @@ class StaticPass:
 
 
 def influence(model):
-    """Deflection and member force per unit downward load at each deck joint: (2 n_deck, n_out)."""
-    U = model.static(model.Jdeck)                     # rows: DOF response to a unit upward load
-    return U @ model.Jv.T, -(U @ model.R.T)           # deflection (down +), member force
+    """Deflection and member force per unit downward load at each deck joint: (2 n_deck, n_out).
+    The full model's, whatever the reduction: a dynamic one (IRS, SEREP) solves with the static
+    condensation on its masters (BridgeModel.exact_static), which is exact for deck loads."""
+    U = model.exact_static(model.Jdeck)               # rows: DOF response to a unit upward load
+    return U @ model.Jv.T, -(U @ model.R_static.T)    # deflection (down +), member force
 
 
 def static_pass(model, fleet, layout, travel, ds=None):

@@ -212,7 +212,7 @@ class BridgeNode(ManagedNode):
                 ex.put(v, n, inbox)
             if n + 1 < self.N:
                 ex.advance()
-            self.resp_out.fill(n + 1, ex.displacement)
+            self.resp_out.fill(n + 1, ex.displacement, ex.response_rates)
             self.clock_out.fill(n + 1)
         from ..exchange import within
         one = np.ones(1)                   # the force bound's check on a decoded message (1-D)
@@ -414,7 +414,7 @@ class BridgeNode(ManagedNode):
         if self._publish_clock is not None:
             self._publish_clock(self.clock_out.fill(n))
         if self._resp_count() or n == 0 or n >= self.N:    # nobody listening: skip the response's linear map
-            self._publish_resp(self.resp_out.fill(n, self.exchange.displacement))
+            self._publish_resp(self.resp_out.fill(n, self.exchange.displacement, self.exchange.response_rates))
 
     def tick(self):
         """Deadline check, after every wake-up of the loop."""

@@ -181,11 +181,18 @@ class ResponseOut(RawOut):
         self.defl, self.ux = self.view("joint_deflection"), self.view("joint_displacement_x")
         self.force, self.stress = self.view("member_force"), self.view("member_stress")
 
-    def fill(self, step, D):
-        """The message of step `step` for DOF displacements D (n,) or (1, n), through BridgeModel.response."""
+    def fill(self, step, D, rates=None):
+        """The message of step `step` for DOF displacements D (n,) or (1, n), through BridgeModel.response;
+        rates: the state's DOF velocities and accelerations (V, A), which a dynamically condensed
+        model's responses need (a ValueError without them)."""
         self.set_step(step)
         m = self.model
-        self.defl[:], self.ux[:], self.force[:], self.stress[:] = m.split_response(m.response(np.atleast_2d(D))[0])
+        if m.corrected:
+            if rates is None:
+                raise ValueError("a dynamically condensed model's response needs the DOF velocities and accelerations")
+            rates = tuple(np.atleast_2d(x) for x in rates)
+        self.defl[:], self.ux[:], self.force[:], self.stress[:] = m.split_response(
+            m.response(np.atleast_2d(D), rates=rates)[0])
         return self.buf
 
 
