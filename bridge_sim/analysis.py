@@ -30,6 +30,7 @@ class CaseResult:
     tensile_wheels: int        # wheels that ever went tensile
     history: dict = field(default_factory=dict)
     irregularity: str = ""     # the track-irregularity realisation of the case (seed, PSD, band), "" if none
+    bridge_kind: str = "truss"  # "truss" (member forces: axial, N) | "girder" (midpoint moments, N m)
 
 
 def selection(model, scenario):
@@ -88,7 +89,7 @@ def case_result(model, scenario, st, selected, speed, label, ic_name, dt, n_step
             hist.update(vehicle_state=body, contact_force=contact, vehicle_ids=list(vehicle_ids))
     return CaseResult(float(speed), label, ic_name, dt, int(n_steps), model.member_ids, model.member_kinds,
                       model.member_planes, model.joint_ids, model.joint_planes, model.stress_divisor, static, dyn, imp,
-                      int(tensile.sum()), int((tensile > 0).sum()), hist, irregularity)
+                      int(tensile.sum()), int((tensile > 0).sum()), hist, irregularity, model.kind)
 
 
 def streamed_case_result(case, defl, force, states=None):

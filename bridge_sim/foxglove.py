@@ -1,9 +1,9 @@
 """The Foxglove layout of a run (config/foxglove/<scenario>.json), made from the bridge model.
 
 Panels: the 3-D view of ``/markers`` (trusses coloured by stress, vehicles as boxes) in the
-bridge frame; plots of the midspan deflection, of a hanger's axial force against its static
-envelope, and of the impact envelope of every member against its index, with the AREMA limits;
-the diagnostics summary and detail panels. Array elements are addressed by index in the
+bridge frame; plots of the midspan deflection, of a hanger's axial force (a girder element's
+midpoint moment) against its static envelope, and of the impact envelope of every member against
+its index, with the AREMA limits; the diagnostics summary and detail panels. Array elements are addressed by index in the
 BridgeModel's order (Foxglove message paths cannot look an id up in a plain array), so the
 layout is made per bridge: ``python -m bridge_sim.foxglove SCENARIO OUT.json`` writes one, and
 the test checks the committed ones are what this module gives.
@@ -58,6 +58,8 @@ def layout(model, frame_id="bridge", namespace=""):
     t = lambda name: f"{ns}/{name}"  # noqa: E731
     j, m = midspan_joint(model), shown_member(model)
     jid, mid = model.joint_ids[j], model.member_ids[m]
+    # BridgeResponse.member_force: a truss member's axial force, a girder element's midpoint moment
+    quantity, unit = ("midpoint moment", "N m") if model.kind == "girder" else ("axial force", "N")
     span = float(np.max(model.joint_x) - np.min(model.joint_x))
     config = {
         "3D!bridge": {
@@ -73,8 +75,8 @@ def layout(model, frame_id="bridge", namespace=""):
         "Plot!deflection": _plot(f"Midspan deflection, joint {jid} (m, down +)", [
             _path(f"{t('bridge_response')}.joint_deflection[{j}]", f"joint {jid} deflection"),
             _path(f"{t('impact_envelope')}.joint_static_max[{j}]", f"joint {jid} static max", "#888888")]),
-        "Plot!hanger": _plot(f"{model.member_kinds[m]} {mid}: axial force against its static envelope (N)", [
-            _path(f"{t('bridge_response')}.member_force[{m}]", f"member {mid} force"),
+        "Plot!hanger": _plot(f"{model.member_kinds[m]} {mid}: {quantity} against its static envelope ({unit})", [
+            _path(f"{t('bridge_response')}.member_force[{m}]", f"member {mid} {quantity.split()[-1]}"),
             _path(f"{t('impact_envelope')}.member_static_max[{m}]", f"member {mid} static max", "#888888"),
             _path(f"{t('impact_envelope')}.member_dynamic_max[{m}]", f"member {mid} dynamic max", "#d62728")]),
         "Plot!impact": _plot("Impact envelope per member (fraction) and AREMA limit, by member index", [

@@ -396,8 +396,9 @@ def plot_histories(plots, out_dir, scenario, grid, model, msel, jsel, q, units, 
         col = hid.index(ids[i])
         v = grid.speeds[k]
         if what == "member":
-            dyn = q.member(h["member_force_N"][:, col], i)
-            stat = q.member(h["static_member_force_N"][:, col], i)
+            key = results.member_history_key(model.kind == "girder")
+            dyn = q.member(h[key][:, col], i)
+            stat = q.member(h[f"static_{key}"][:, col], i)
             ylabel, name = f"{q.mname} [{q.munit}]", f"member {ids[i]} ({model.member_kinds[i].replace('_', ' ')}, {model.member_planes[i]} plane)"
         else:
             dyn = q.joint(h["joint_deflection_m"][:, col])

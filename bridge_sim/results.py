@@ -150,6 +150,12 @@ def markdown_table(results, units, girder, members, joints, arema_limits=None):
                               "largest of the item's kind; impact.csv gives the reason).\n")
 
 
+def member_history_key(girder):
+    """The npz key of the member histories (and, prefixed static_, of their static pass): the axial
+    force of a truss's members, N, or the midpoint moment of a girder's elements, N m."""
+    return "member_moment_Nm" if girder else "member_force_N"
+
+
 def write_history(out_dir, result, units, fmt="npz"):
     """Time histories of one case: SI in npz (keys name their unit), user units in CSV."""
     h = result.history
@@ -157,8 +163,8 @@ def write_history(out_dir, result, units, fmt="npz"):
         return None
     name = case_name(result.speed_label, result.initial_condition)
     out_dir = Path(out_dir)
-    girder = bool(result.member_kinds) and all(k == "girder" for k in result.member_kinds)
-    fq, fkey = ("moment", "member_moment_Nm") if girder else ("force", "member_force_N")
+    girder = result.bridge_kind == "girder"
+    fq, fkey = ("moment" if girder else "force"), member_history_key(girder)
     if fmt == "npz":
         path = out_dir / f"history_{name}.npz"
 

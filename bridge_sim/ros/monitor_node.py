@@ -312,7 +312,7 @@ class MonitorNode(ManagedNode):
             {"member_max": m.dyn_max.copy(), "member_min": m.dyn_min.copy(), "joint_max": j.dyn_max.copy(),
              "joint_min": j.dyn_min.copy()},
             {"member_pos": mp, "member_neg": mn, "member_gov": mg, "joint_pos": jp, "joint_neg": jn, "joint_gov": jg},
-            0, 0)
+            0, 0, bridge_kind="girder" if r.girder else "truss")
 
     def write_csv(self):
         """impact.csv in output_dir (the columns of bridge-sim run, units in the names)."""
