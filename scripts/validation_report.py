@@ -427,8 +427,9 @@ class Ours:
 
     def robust_impact(self, ic, mph, what, iid, rel=REVERSAL_FLOOR):
         """The governing impact, but a static extreme below `rel` of the other counts as no reversal
-        (a reduced model's static error can leave a spurious one: IRS gives the hangers -0.7 % (Priest
-        River) and -1.6 % (Devil's River) of their static force)."""
+        (the percentage of so small a static value measures nothing; until issue 20 a reduced model's
+        static error left such spurious reversals: IRS gave the hangers -0.7 % (Priest River) and
+        -1.6 % (Devil's River) of their static force)."""
         r = self.result(ic, mph)
         i = self.index(what, iid)
         smax, smin = float(r.static[f"{what}_max"][i]), float(r.static[f"{what}_min"][i])
@@ -1364,9 +1365,8 @@ def sec_changes(d, ctx):
     d.p("Per table, |bridge_sim − R-447| over its cells (median, worst, mean, in points of impact), for the model "
         "as it was, after each change, and for the readings tried but not adopted. All at the five speeds, Newmark, "
         "dt = 1 ms; a static extreme below 2.5 % of the other counts as no reversal (the smallest real one in the "
-        "report's tables is member 22's 4.2 %; for the full model this is the governing sign of section 4; a "
-        "condensed model's static error can leave a spurious small reversal, e.g. −0.7 % and −1.6 % of the static "
-        "force in the hangers with IRS, whose percentage impact would otherwise govern).")
+        "report's tables is member 22's 4.2 %; for the full model this is the governing sign of section 4, and every "
+        "reduction has the full model's statics, docs/scenarios.md).")
     rows = []
     for b in BRIDGES:
         for stage, what, src in stage_sources(ctx, b):
@@ -1475,10 +1475,27 @@ def condensation_paragraph(ctx):
     return ("Condensation (R-447 §3: the longitudinal DOFs \"were accounted for by employing the dynamic condensation "
             "scheme\"; bridge_sim.condensation). Against the full model: " + "; ".join(parts) + ". Static (Guyan) "
             "condensation keeps the statics exact but makes the modes that carry longitudinal inertia much too stiff; "
-            "the dynamic reduction (iterated IRS, or the modal SEREP one) keeps the frequencies but loses the statics "
-            "of members whose stretching lives in the high modes, such as the hangers. The full model is exact in "
-            "both: it is what a dynamic condensation converges to, so the R-447 scenarios keep it (`condense: none`), "
-            "and the table above shows that neither reduction brings the impacts closer to the report.")
+            "the dynamic reduction (iterated IRS, or the modal SEREP one) keeps the frequencies, and its own stiffness "
+            "would lose the statics of members whose stretching lives in the high modes, such as the hangers (IRS: "
+            "−3.4 % before issue 20): bridge_sim takes a reduced model's statics from the static condensation on the "
+            "same DOFs and corrects its dynamic responses to them (mode acceleration, docs/scenarios.md), so that IRS "
+            f"moves the main-sign impacts by {ctx.S['sens']['irs']:.2f} points on average (section 10) and every "
+            f"figure of the table above by at most {irs_vs_final(ctx):.2f} points. The full model is exact in both: it "
+            "is what a dynamic condensation converges to, so the R-447 scenarios keep it (`condense: none`), and the "
+            "table above shows that neither reduction brings the impacts materially closer to the report.")
+
+
+def irs_vs_final(ctx):
+    """The largest difference (points) between the IRS and the final model's median, worst and mean
+    |bridge_sim − R-447| of any table (sec_changes' figures)."""
+    out = 0.0
+    for b in BRIDGES:
+        for ic in ICS:
+            rows = ctx.S[("stage", b, ic)]
+            irs = next(r for r in rows if r[0] == "condensation" and "IRS" in r[1])
+            final = next(r for r in rows if r[0] == "final")
+            out = max(out, *(abs(x - y) for x, y in zip(irs[2:], final[2:])))
+    return out
 
 
 ROOT_CAUSES = (
