@@ -42,9 +42,12 @@ def parse(sec, tracks, traffic, span):
     """The `realisations:` mapping of a scenario (a config.Section); `span` = (x of the first, of the
     last deck joint)."""
     count = sec.number("count", positive=True, integer=True)
+    from .units import show
     seed = sec.raw("seed")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise InputError(sec.file, sec.key("seed"), f"expected a whole number of zero or more, got {seed!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+        # numpy's SeedSequence takes any whole number >= 0; samples.npz stores the base seed as int64
+        raise InputError(sec.file, sec.key("seed"), f"expected a whole number from 0 to 2**63 - 1 = {MAX_SEED} "
+                         f"(it is kept as a 64-bit integer), got {show(seed)}")
     tol = sec.number("tolerance", default=None, positive=True)
     rnd = sec.number("round", default=None, positive=True, integer=True)
     conf = sec.number("confidence", default=probabilistic.CONFIDENCE)
@@ -90,9 +93,14 @@ def parse(sec, tracks, traffic, span):
     return RealisationSpec(count, seed, tol, rnd or (count if tol is None else min(count, 25)), conf, models)
 
 
+MAX_SEED = 2**63 - 1        # realisations.seed: numpy takes any whole number >= 0, samples.npz keeps an int64
+
+
 def realisation_seed(base, k):
-    """The seed of realisation k: child k of SeedSequence(base), as a 63-bit integer."""
-    child = np.random.SeedSequence(base).spawn(k + 1)[k]
+    """The seed of realisation k: child k of SeedSequence(base), as a 63-bit integer. The child is
+    built directly, SeedSequence(base, spawn_key=(k,)), which is what SeedSequence(base).spawn(k + 1)[k]
+    returns, in O(1) instead of building the k children before it."""
+    child = np.random.SeedSequence(base, spawn_key=(int(k),))
     return int(child.generate_state(1, np.uint64)[0] >> np.uint64(1))
 
 
