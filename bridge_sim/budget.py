@@ -9,6 +9,9 @@ Two limits, both the user's to raise (`--max-steps`, `--max-memory`; kept on the
   matrices and states for the bridge DOFs, vehicles and wheels), times the batches run side by
   side, plus the static pass (R-447 §5) over the train's travel. Default: half the machine's RAM.
 
+A track-irregularity profile whose grid alone would not fit is refused before it is allocated
+(check_profiles, called where the profiles are made).
+
 The estimates are upper bounds of what coupling.Recorder, the components and static.static_pass
 allocate; they count bytes, never time.
 """
@@ -56,6 +59,35 @@ class Estimate:
 def static_positions(model, layout, travel):
     ds = float(np.min(np.diff(model.deck_x))) / 100.0
     return travel / ds + 2 + layout.n_wheels * model.deck_x.size
+
+
+def check_profiles(scenario, items, span):
+    """Refuse (InputError) the profiles [(track index, spec)] a batch is about to make when their
+    grids alone exceed --max-memory, naming the key that sets the grid of the largest; `span` =
+    (x of the first, of the last deck joint)."""
+    from . import irregularity
+    if not items:
+        return
+    _, max_memory = limits_of(scenario.solver)
+    sizes = [irregularity.profile_bytes(spec, span) for _, spec in items]
+    n_max = max(x[0] for x in sizes)
+    need = sum(x[1] for x in sizes) + 64.0 * n_max * len(items) + max(x[2] - x[1] for x in sizes)
+    if need <= max_memory:
+        return
+    t, spec = items[max(range(len(items)), key=lambda i: sizes[i][0])]
+    lo, hi = irregularity.window(spec, span)
+    h, n, _ = irregularity.grid_spacing(spec, lo, hi)
+    file, key = spec.where or (scenario.file, f"tracks[{t}].irregularity")
+    sub, why, fix = {
+        "harmonic": ("wavelength", f"the wavelength / {irregularity.HARMONIC_POINTS}", "use a longer wavelength"),
+        "measured": ("file", "a quarter of the file's closest points' spacing", "thin out the file's closest points"),
+    }.get(spec.model, ("band", f"the band's shortest wavelength / {irregularity.POINTS_PER_WAVELENGTH} or finer",
+                       "raise the band's shortest wavelength"))
+    more = f" ({len(items)} profiles)" if len(items) > 1 else ""
+    raise InputError(file, f"{key}.{sub}",
+                     f"the profile grid needs {n:.3g} points (spacing {h:.3g} m, {why}, over the {hi - lo:.4g} m of "
+                     f"span and approaches) and about {_gb(need)} of memory{more}, above --max-memory "
+                     f"{_gb(max_memory)}; {fix}" + (", or use a smaller --batch" if more else "") + ", or raise --max-memory")
 
 
 def estimate(scenario, model, fleet, layout, travel, batches, selected, parallel=1):

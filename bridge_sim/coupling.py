@@ -286,6 +286,7 @@ def _prepare(scenario, speeds, model):
         raise InputError(scenario.file, "trains", "the train never reaches the span (check start and direction)")
     lim = case_limits(scenario, model, fleet, layout)
     dts = np.array([case_dt(scenario, model, v, lim) for v in speeds])
+    irregularity.check_resolution(scenario, speeds, dts)       # the shortest wave, against these dts
     t1 = 1.0 / model.modes(1).frequencies[0]
     short = travel / speeds + scenario.solver.extra_time < t1
     if short.any():

@@ -44,6 +44,13 @@ of two metres), never on the machine or on how many workers run cases. The sums 
 on a grid (inverse FFT, spacing λ_min/16 or finer) with their first three derivatives, exactly; the
 step then needs a cubic Hermite interpolation per wheel.
 
+What the time step resolves: the shortest wave under the wheels (a harmonic's wavelength, the
+band's shortest, twice a measured file's closest spacing) must span STEPS_PER_WAVELENGTH = 20 steps
+of travel v·dt at every case's own dt (check_resolution, in coupling's set-up: the dts it checks are
+the ones the cases run with). An unresolved band is refused, not cut: its tail carries little of
+the profile's variance but most of its curvature's, the wheels' forcing. A grid that would not fit
+the memory budget is refused before it is made (profile_bytes, budget.check_profiles).
+
 The profile is zero outside [span start − approach, span end + approach] and blends in over
 ``taper`` at both ends of that window (a C² quintic ramp), so a train that starts on the approach
 starts on straight, level rail in static equilibrium.
@@ -117,6 +124,7 @@ class IrregularitySpec:
     cross_level: float = 0.0       # harmonic: cross-level amplitude (far − near), m
     wavelength: float = None       # harmonic, m
     data: tuple = field(default=None, repr=False)   # measured: (chainage, left, right), m
+    where: tuple = field(default=None, repr=False, compare=False)   # (scenario file, key) it was given at
 
     def describe(self, seed=None):
         """One line naming the realisation: model, class, seed, band (what reproduces it)."""
@@ -145,7 +153,7 @@ def parse_irregularity(raw, where, span=None):
     if model == "none":
         s.done()
         return None
-    spec = IrregularitySpec(model)
+    spec = IrregularitySpec(model, where=(file, key))
     spec.approach = s.q("approach", "length", default=DEFAULT_APPROACH, nonnegative=True)
     spec.taper = s.q("taper", "length", default=min(DEFAULT_TAPER, spec.approach), nonnegative=True)
     if spec.taper > spec.approach:
@@ -285,6 +293,71 @@ def check_start(spec, start, direction, span, where):
                                              f"{start:g} m; leave start out to get that")
 
 
+# ---------------------------------------------------------------- what the time step resolves
+STEPS_PER_WAVELENGTH = 20       # steps of travel a wave under the wheels needs (as solver.steps_per_mode's default)
+
+
+def period_error(scheme, steps):
+    """Relative period error of an undamped mode integrated with `steps` steps per period: Newmark
+    average acceleration has tan(ω̄ dt/2) = ω dt/2 (longer periods), central difference
+    sin(ω̄ dt/2) = ω dt/2 (shorter); a wave passing the wheel at `steps` steps per wavelength is
+    forced at that frequency and is integrated with that error."""
+    x = math.pi / steps
+    return x / (math.atan(x) if scheme == "newmark" else math.asin(min(x, 1.0))) - 1.0
+
+
+def shortest_wave(spec):
+    """(λ, key, text): the shortest wave a spec puts under the wheels, the key that sets it, and
+    what it is. A measured file's is twice its closest points' spacing (the shortest wave the
+    points can carry)."""
+    if spec.model == "harmonic":
+        return spec.wavelength, "wavelength", f"the wavelength {spec.wavelength:.4g} m"
+    if spec.model in ("fra", "german"):
+        return spec.band[0], "band", f"the band's shortest wavelength {spec.band[0]:.4g} m"
+    ch = spec.data[0]
+    j = int(np.argmin(np.diff(ch)))
+    d = float(ch[j + 1] - ch[j])
+    return 2.0 * d, "file", (f"the shortest wave {Path(spec.file).name} can carry, {2 * d:.3g} m (twice its closest "
+                             f"points' spacing, {d:.3g} m at chainage {ch[j]:.6g} m),")
+
+
+def _rounded(x, up):
+    """x to 3 significant digits, rounded up or down (a limit quoted to the user must hold as printed)."""
+    scale = 10.0 ** (2 - math.floor(math.log10(x)))
+    return (math.ceil(x * scale) if up else math.floor(x * scale)) / scale
+
+
+def check_resolution(scenario, speeds, dts):
+    """Refuse a track irregularity whose shortest wave the cases' time steps cannot resolve: at the
+    case of the longest step of travel v·dt it must span STEPS_PER_WAVELENGTH steps. Every irregular
+    track and every realisation model's irregularity is checked against the dts the cases run with."""
+    specs = [(t.irregularity, f"tracks[{i}].irregularity") for i, t in enumerate(scenario.tracks)
+             if getattr(t, "irregularity", None) is not None]
+    rs = getattr(scenario, "realisations", None)
+    specs += [(m.irregularity, f"realisations.models[{i}].irregularity") for i, m in enumerate(rs.models if rs else [])
+              if m.irregularity is not None]
+    travel = np.asarray(speeds, float) * np.asarray(dts, float)
+    i = int(np.argmax(travel))
+    v, dt, step = float(np.asarray(speeds)[i]), float(np.asarray(dts)[i]), float(travel[i])
+    N = STEPS_PER_WAVELENGTH
+    for spec, key in specs:
+        lam, sub, text = shortest_wave(spec)
+        if lam >= N * step:
+            continue
+        file, key = spec.where or (scenario.file, key)
+        need = _rounded(N * step, up=True)
+        fix = {"wavelength": f"use a wavelength of at least {need:g} m",
+               "band": f"start the band at {need:g} m or longer",
+               "file": f"resample the file to points at least {_rounded(N * step / 2, up=True):g} m apart "
+                       "(low-pass filtered)"}[sub]
+        scheme = scenario.solver.integrator
+        raise InputError(file, f"{key}.{sub}",
+                         f"{text} is {lam / step:.3g} steps of travel at {v:.4g} m/s (v·dt = {step:.3g} m, dt = "
+                         f"{dt:.3g} s); a wave needs at least {N} (at {N} steps per period the "
+                         f"{scheme.replace('_', ' ')} period error is {100 * abs(period_error(scheme, N)):.2g} %): "
+                         f"{fix}, or set solver.dt <= {_rounded(lam / (N * v), up=False):g} s")
+
+
 # ---------------------------------------------------------------- profiles on a grid
 @dataclass
 class Profile:
@@ -335,10 +408,45 @@ def _windowed(x, q, lo, hi, taper):
     return out
 
 
+def _period(spec, length):
+    """2π/ΔΩ of a random spec's sum: the larger of 16 λ_max and the track covered, up to a power of two metres."""
+    return 2.0 ** math.ceil(math.log2(max(16.0 * spec.band[1], length)))
+
+
+def grid_spacing(spec, lo, hi):
+    """(h, n, M) of the profile grid on [lo, hi]: spacing h, n nodes, and the inverse FFT's length M
+    of a random spec (0 for the others), as the profile builders below make them; n and M as floats
+    (they are estimated before anything is allocated: budget)."""
+    if spec.model in ("fra", "german"):
+        period = _period(spec, hi - lo)
+        M = 2.0 ** math.ceil(math.log2(POINTS_PER_WAVELENGTH * period / spec.band[0]))
+        h = period / M
+    elif spec.model == "harmonic":
+        h, M = spec.wavelength / HARMONIC_POINTS, 0.0
+    else:
+        h, M = min(float(np.min(np.diff(spec.data[0]))) / 4.0, 0.05), 0.0
+    return h, math.ceil((hi - lo) / h) + 1.0, M
+
+
+def profile_bytes(spec, span):
+    """(n, kept, peak): the nodes of a spec's profile grid over its window, the bytes a realised
+    Profile keeps (mean profile, cross-level and their interleaved grid: 16 floats a node; a random
+    spec's spectral components, kept by _components, 3 floats per component, about M / 16 of them)
+    and the peak while it is made (the inverse FFT's spectra and output, 16 + 8 floats per FFT point,
+    and the window's temporaries, and a measured spec's spline, 32 floats a point of the file).
+    Upper bounds of what tracemalloc measures (test_irregularity_input), from the sizes alone:
+    nothing is allocated."""
+    lo, hi = window(spec, span)
+    _, n, M = grid_spacing(spec, lo, hi)
+    kept = 128.0 * n + 2.0 * M + 16384.0            # + the objects' own (measured 3-7 kB)
+    points = spec.data[0].size if spec.model == "measured" else 0
+    return n, kept, kept + 128.0 * n + 256.0 * M + 256.0 * points
+
+
 def spectral_components(spec, length):
     """(Ω_k, a_mean_k, a_cross_k, period) of a random spec: Ω_k = k ΔΩ in the band, a² / 2 = the
     bin's share of the PSD integral (8-point Gauss–Legendre per bin)."""
-    period = 2.0 ** math.ceil(math.log2(max(16.0 * spec.band[1], length)))
+    period = _period(spec, length)
     return _components(spec.model, spec.track_class, tuple(spec.band), period) + (period,)
 
 
@@ -368,9 +476,8 @@ def random_profile(spec, lo, hi, seed=None):
     rng = np.random.default_rng(spec.seed if seed is None else seed)
     phi_m = rng.uniform(0.0, 2 * math.pi, omega.size)
     phi_c = rng.uniform(0.0, 2 * math.pi, omega.size)
-    M = 2 ** math.ceil(math.log2(POINTS_PER_WAVELENGTH * period / spec.band[0]))
-    h = period / M
-    n = int(math.ceil((hi - lo) / h)) + 1
+    h, n, M = grid_spacing(spec, lo, hi)
+    n, M = int(n), int(M)
     kk = np.rint(omega / (2 * math.pi / period)).astype(int)
     powers = (1j * omega)[None] ** np.arange(4)[:, None]                # d/dx of e^{iΩx}, 0..3 times
     X = np.zeros((8, M // 2 + 1), complex)
@@ -381,8 +488,8 @@ def random_profile(spec, lo, hi, seed=None):
 
 
 def harmonic_profile(spec, lo, hi):
-    h = spec.wavelength / HARMONIC_POINTS
-    n = int(math.ceil((hi - lo) / h)) + 1
+    h, n, _ = grid_spacing(spec, lo, hi)
+    n = int(n)
     x = lo + h * np.arange(n)
     W = 2 * math.pi / spec.wavelength
     c, s = np.cos(W * x), np.sin(W * x)
@@ -395,9 +502,8 @@ def measured_profile(spec, lo, hi):
     ch, left, right = spec.data
     mean, cross = 0.5 * (left + right), right - left
     mean = mean - np.polyval(np.polyfit(ch, mean, 1), ch)      # remove the grade
-    h = min(float(np.min(np.diff(ch))) / 4.0, 0.05)
-    n = int(math.ceil((hi - lo) / h)) + 1
-    x = lo + h * np.arange(n)
+    h, n, _ = grid_spacing(spec, lo, hi)
+    x = lo + h * np.arange(int(n))
     rows = []
     for y in (mean, cross):
         sp = CubicSpline(ch, y)
@@ -406,7 +512,7 @@ def measured_profile(spec, lo, hi):
 
 
 _REALISED = OrderedDict()       # the latest random profiles of this process: a sweep's batches reuse them
-_KEEP = 256
+KEEP = 256
 
 
 def realise(spec, span, seed=None):
@@ -418,7 +524,7 @@ def realise(spec, span, seed=None):
            spec.taper, tuple(span))
     if key not in _REALISED:
         _REALISED[key] = _realise(spec, span, seed)
-        while len(_REALISED) > _KEEP:
+        while len(_REALISED) > KEEP:
             _REALISED.popitem(last=False)
     return _REALISED[key]
 
@@ -573,9 +679,8 @@ def wheel_rails(scenario, layout, speeds, span, seeds=None):
     speeds = np.atleast_1d(np.asarray(speeds, float))
     S = speeds.size
     track, side = wheel_sides(scenario, layout)
-    profiles, cache = [], {}
+    cache = {}
     per_case = np.full((S, len(specs)), -1, int)
-    descriptions = [[] for _ in range(S)]
     for s in range(S):
         n_random = 0
         for t, spec in enumerate(specs):
@@ -585,11 +690,11 @@ def wheel_rails(scenario, layout, speeds, span, seeds=None):
             if spec.model in ("fra", "german"):
                 seed = spec.seed if seeds is None else int(seeds[s]) + n_random
                 n_random += 1
-            key = (t, seed)
-            if key not in cache:
-                cache[key] = len(profiles)
-                profiles.append(realise(spec, span, seed))
-            per_case[s, t] = cache[key]
-            descriptions[s].append(f"{scenario.tracks[t].name}: {profiles[cache[key]].description}")
+            per_case[s, t] = cache.setdefault((t, seed), len(cache))
+    from .budget import check_profiles
+    check_profiles(scenario, [(t, specs[t]) for t, _ in cache], span)       # before any grid is allocated
+    profiles = [realise(specs[t], span, seed) for t, seed in cache]
+    descriptions = [[f"{scenario.tracks[t].name}: {profiles[per_case[s, t]].description}"
+                     for t in range(len(specs)) if specs[t] is not None] for s in range(S)]
     pidx = per_case[:, track]
     return WheelRails(profiles, pidx, side, layout, speeds, ["; ".join(d) for d in descriptions])
