@@ -146,9 +146,10 @@ def simulate(scenario, speeds=None, labels=None, ic=None, model=None, progress=N
     return results
 
 
-def check_budget(scenario, groups, selected, batches=None, parallel=1, what="run"):
+def check_budget(scenario, groups, selected, batches=None, parallel=1, what="run", **realisations):
     """budget.check of the cases of coupling.setups `groups`, before anything is allocated.
-    batches: the (speed indices) of each integration (default: simulate's own batching)."""
+    batches: the (speed indices) of each integration (default: simulate's own batching);
+    `realisations` (realisations=True, batch_size, count_where): budget.check's, for a realisations sweep."""
     first = groups[0][1]
     order = np.concatenate([idx for idx, _ in groups])
     speeds = np.empty(order.size)
@@ -160,7 +161,7 @@ def check_budget(scenario, groups, selected, batches=None, parallel=1, what="run
         mono = scenario.solver.coupling != "partitioned"
         batches = [[i] for i in order] if mono else [idx for idx, _ in groups]
     return budget.check(scenario, first.model, first.fleet, first.layout, first.travel, speeds, dts, n_steps,
-                        [n_steps[list(b)] for b in batches], selected, parallel, what)
+                        [n_steps[list(b)] for b in batches], selected, parallel, what, **realisations)
 
 
 def _run_batch(scenario, b, ics, selected, st, progress):

@@ -235,8 +235,16 @@ def cmd_sweep(args):
     workers = args.workers or (os.cpu_count() or 1)
     history = not args.no_history and sc.outputs.history
     sc.outputs.history = history          # the estimate counts only the histories that are written
+    realisations = {}
+    if sc.realisations is not None:       # every speed × initial condition × realisation × model, no histories
+        realisations = {"realisations": True, "batch_size": args.batch,
+                        "count_where": ("--realisations", "realisations") if args.realisations else None}
+        sc.outputs.history = False
+    # (a realisations sweep runs up to `workers` of a round's batches side by side: budget.check counts them)
     analysis.check_budget(sc, groups, selected, [[i for _, i in b] for b in batches],
-                          parallel=1 if args.scheduler else min(workers, len(batches)), what="sweep")
+                          parallel=1 if args.scheduler else (workers if realisations else min(workers, len(batches))),
+                          what="sweep", **realisations)
+    sc.outputs.history = history
     out = _out_dir(args.out)
     _lock_out(out)
     if sc.realisations is not None:

@@ -85,6 +85,12 @@ BATCH_SIZE = 16      # cases per integration; see plan()
 REALISATION_BATCH = 128  # with realisations: cases of one speed share a batch (64 ran ~1.3x faster per case-step than 16, 128 5-10 % faster than 64)
 
 
+def even_batch(n_cases, size):
+    """Cases per batch when plan splits n_cases into even batches of at most `size`."""
+    n_batches = -(-n_cases // size)
+    return -(-n_cases // n_batches)
+
+
 def plan(scenario, batch_size=None, model=None, realisations=None):
     """Batches of cases [(ic index, speed index), ...], in speed order (similar step counts
     together), initial conditions mixed: one integration serves them all. Only cases that share a
@@ -106,8 +112,7 @@ def plan(scenario, batch_size=None, model=None, realisations=None):
                 cases = [(ic, i) for i in speeds for ic in range(n_ic)]
             else:
                 cases = [(ic, i, r) for i in speeds for r in realisations if r[0] == m for ic in range(n_ic)]
-            n_batches = -(-len(cases) // size)
-            even = -(-len(cases) // n_batches)                # even batches
+            even = even_batch(len(cases), size)
             batches += [cases[i:i + even] for i in range(0, len(cases), even)]
     return batches
 

@@ -1,5 +1,6 @@
 """Bounded work (budget.py): a run too long or too large is refused before anything is allocated,
 with the estimate and the key to change; the limits are the user's to raise."""
+import math
 import resource
 from pathlib import Path
 
@@ -100,3 +101,142 @@ def test_format_xml_is_one_line(tmp_path, capsys):
     out = capsys.readouterr()
     assert rc == 2 and out.err.count("\n") == 1 and "--format" in out.err and "xml" in out.err
     assert "usage" not in out.err
+
+
+# ---------------------------------------------------------------- realisations
+# A realisations sweep runs speeds × initial conditions × realisations × models cases (montecarlo.run):
+# the budget counts them without listing them (on 03d72bb it counted one realisation, so a count of
+# 10⁹ hung listing its seeds, and the estimate ignored the realisations' profiles and results).
+FRA4 = {"model": "fra", "class": 4, "seed": 1, "approach": "20 m", "taper": "5 m"}
+
+
+class Started(Exception):
+    """montecarlo.run was reached: the budget let the sweep start."""
+
+
+@pytest.fixture
+def no_run(monkeypatch):
+    from bridge_sim import montecarlo
+
+    def run(*args, **kwargs):
+        raise Started()
+    monkeypatch.setattr(montecarlo, "run", run)
+
+
+def realisations_scenario(tmp_path, realisations, speeds=("40 mph", "60 mph")):
+    data = yaml.safe_load(WARREN.read_text())
+    data["tracks"][0]["irregularity"] = dict(FRA4)
+    return scenario(tmp_path, {"tracks": data["tracks"], "realisations": realisations}, speeds=speeds)
+
+
+def steps_of(path):
+    """Σ n_steps over speeds × initial conditions: the steps of one realisation, from coupling.setups."""
+    sc = load_scenario(path)
+    return sum(float(case.n_steps.sum()) for _, case in coupling.setups(sc)) * len(sc.initial_conditions)
+
+
+def sweep(path, tmp_path, capsys, *extra):
+    rc = main(["sweep", str(path), "--out", str(tmp_path / "out"), "--quiet", "--workers", "1", *map(str, extra)])
+    return rc, capsys.readouterr().err
+
+
+def test_a_billion_realisations_are_refused_by_the_step_budget(tmp_path, capsys, no_run):
+    path = realisations_scenario(tmp_path, {"count": 1000000000, "seed": 1})
+    one = steps_of(path)
+    rc, err = sweep(path, tmp_path, capsys)
+    assert rc == 2 and err.count("\n") == 1, err
+    assert f"error: {path}: realisations.count: the sweep needs {1e9 * one:.3g} integration steps" in err
+    assert "2 speed(s) × 2 initial condition(s) × 1000000000 realisation(s) × 1 model(s) = 4e+09 cases" in err
+    assert "change realisations.count or raise --max-steps" in err
+    # the same through --realisations names the option
+    (tmp_path / "b").mkdir()
+    path = realisations_scenario(tmp_path / "b", {"count": 2, "seed": 1})
+    rc, err = sweep(path, tmp_path, capsys, "--realisations", 1000000000)
+    assert rc == 2 and err.startswith("error: --realisations: realisations: the sweep needs") and err.count("\n") == 1
+
+
+def test_the_step_budget_counts_every_realisation(tmp_path, capsys, no_run):
+    """count × Σ n_steps: --max-steps one below it is refused naming realisations.count, at it the
+    sweep starts."""
+    path = realisations_scenario(tmp_path, {"count": 7, "seed": 1, "round": 3})
+    total = 7 * steps_of(path)
+    rc, err = sweep(path, tmp_path, capsys, "--max-steps", total - 1)
+    assert rc == 2 and f": realisations.count: the sweep needs {total:.3g} integration steps" in err, err
+    assert "= 28 cases" in err
+    with pytest.raises(Started):
+        sweep(path, tmp_path, capsys, "--max-steps", total)
+
+
+def test_the_memory_budget_counts_the_results_kept(tmp_path, capsys, no_run):
+    """Ten million realisations within the steps (raised) keep 4e7 results (16 kB each here):
+    refused on memory, naming realisations.count."""
+    path = realisations_scenario(tmp_path, {"count": 10000000, "seed": 1})
+    rc, err = sweep(path, tmp_path, capsys, "--max-steps", "1e20")
+    model = coupling.setups(load_scenario(path))[0][1].model
+    assert len(model.member_ids) + len(model.joint_ids) == 48
+    per = budget.RESULT_BYTES + budget.RESULT_BYTES_PER_ITEM * 48
+    assert rc == 2 and err.count("\n") == 1, err
+    assert f": realisations.count: the sweep keeps 4e+07 results" in err
+    assert f"about {budget._gb(4e7 * per)} of memory" in err and "run fewer realisations" in err
+
+
+def test_the_memory_budget_counts_the_profiles_of_a_realisation_batch(tmp_path, capsys, no_run):
+    """64 realisations in one batch: 64 profiles (each case its own), which dominate the batch; a
+    --max-memory just below the estimate is refused naming the band and --batch, at it the sweep starts."""
+    path = realisations_scenario(tmp_path, {"count": 64, "seed": 1}, speeds=("60 mph",))
+    sc = load_scenario(path)
+    sc.solver.max_steps = 1e20
+    sc.outputs.history = False                       # as the sweep: realisations keep no histories
+    groups = coupling.setups(sc)
+    est = analysis.check_budget(sc, groups, analysis.selection(groups[0][1].model, sc), realisations=True,
+                                batch_size=64)
+    assert est.cases == 128 and est.parallel == 1 and est.profile_bytes > 0.5 * est.batch_bytes
+    limit = est.memory
+    rc, err = sweep(path, tmp_path, capsys, "--batch", 64, "--max-memory", f"{math.floor(limit) - 1} B")
+    assert rc == 2 and f": tracks[0].irregularity.band: the sweep needs about {budget._gb(limit)}" in err, err
+    assert "track profiles" in err and "a smaller --batch" in err
+    with pytest.raises(Started):
+        sweep(path, tmp_path, capsys, "--batch", 64, "--max-memory", f"{math.ceil(limit)} B")
+
+
+def test_the_counted_batches_are_those_the_sweep_plans(tmp_path):
+    """budget.realisation_batches against sweep.plan listing the cases: per dt the largest batch of a
+    round, the batches of a round, and the case-steps of every round (7 realisations in rounds of 3)."""
+    from bridge_sim import montecarlo, sweep as sweep_mod
+    path = realisations_scenario(tmp_path, {"count": 7, "seed": 1, "round": 3})
+    sc = load_scenario(path)
+    groups = coupling.setups(sc)
+    n_steps = np.empty(len(sc.speeds))
+    dts = np.empty(len(sc.speeds))
+    for idx, case in groups:
+        n_steps[idx], dts[idx] = case.n_steps, case.dt
+    for size in (2, 5, 128):
+        batches, runs, in_round = budget.realisation_batches(sc, n_steps, dts, size)
+        first = sweep_mod.plan(sc, size, realisations=[montecarlo.realisation(sc.realisations, 0, k) for k in range(3)])
+        assert [b.size for b in batches] == [max(len(b) for b in first)] and in_round == len(first)
+        assert all(b.max() == n_steps.max() for b in batches)
+        planned = 0.0
+        for start in range(0, 7, 3):                                  # the rounds montecarlo.run makes
+            descs = [montecarlo.realisation(sc.realisations, 0, k) for k in range(start, min(start + 3, 7))]
+            planned += sum(n_steps[c[1]] for b in sweep_mod.plan(sc, size, realisations=descs) for c in b)
+        assert runs * n_steps.sum() == planned
+
+
+def test_the_profile_estimate_bounds_a_realisation_batch(tmp_path):
+    """budget.profile_memory of 64 cases against tracemalloc while coupling.setups makes their 64
+    profiles (own seeds) and the batch's WheelRails."""
+    import gc
+    import tracemalloc
+    from bridge_sim import irregularity
+    path = realisations_scenario(tmp_path, {"count": 64, "seed": 1}, speeds=("60 mph",))
+    sc = load_scenario(path)
+    model = coupling.setups(sc)[0][1].model
+    irregularity._REALISED.clear()
+    gc.collect()
+    tracemalloc.start()
+    rails = coupling.setups(sc, speeds=[26.8224] * 64, seeds=range(5000, 5064), model=model)[0][1].rails
+    held, top = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    assert len(rails.profiles) == 64
+    est = budget.profile_memory(sc, model, 64, 64)
+    assert top <= est <= 3 * top, (top, est)
