@@ -2,7 +2,8 @@
 WheelKinematics carry the rail profile, its diagnostics (so the MCAP) name the realisation.
 
 The test_warren crossing of test_ros_system.py (60 mph, dt = 5 ms) on an FRA class 4 track with a
-20 m approach (604 steps); its helpers compare the runs.
+20 m approach (604 steps); its helpers compare the runs. The band starts at 3 m: a wave needs 20
+steps of travel (irregularity.STEPS_PER_WAVELENGTH), 2.69 m at 60 mph and 5 ms.
 """
 import numpy as np
 import pytest
@@ -12,8 +13,8 @@ from bridge_sim.ros import launcher, mcap_io
 from test_ros_system import (RUN_TIMEOUT, SCENARIO_TEXT, SPEED, assert_rel, no_leftover_nodes,  # noqa: F401
                              no_rejections, reference)
 
-REALISATION = "main: FRA class 4, seed 29, band 1-100 m, approach 20 m, taper 10 m"
-IRREGULARITY = {"model": "fra", "class": 4, "seed": 29, "approach": "20 m", "taper": "10 m"}
+REALISATION = "main: FRA class 4, seed 29, band 3-100 m, approach 20 m, taper 10 m"
+IRREGULARITY = {"model": "fra", "class": 4, "seed": 29, "band": ["3 m", "100 m"], "approach": "20 m", "taper": "10 m"}
 
 
 @pytest.fixture(scope="module")
