@@ -432,8 +432,9 @@ def profile_bytes(spec, span):
     """(n, kept, peak): the nodes of a spec's profile grid over its window, the bytes a realised
     Profile keeps (mean profile, cross-level and their interleaved grid: 16 floats a node; a random
     spec's spectral components, kept by _components, 3 floats per component, about M / 16 of them)
-    and the peak while it is made (the inverse FFT's spectra and output, 16 + 8 floats per FFT point,
-    and the window's temporaries, and a measured spec's spline, 32 floats a point of the file).
+    and the peak while it is made (the inverse FFT's spectra, output and work arrays, 32 floats per
+    FFT point; the window's temporaries, 16 floats a node; a measured spec's spline, 32 floats a
+    point of the file).
     Upper bounds of what tracemalloc measures (test_irregularity_input), from the sizes alone:
     nothing is allocated."""
     lo, hi = window(spec, span)
