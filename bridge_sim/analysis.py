@@ -30,6 +30,7 @@ class CaseResult:
     tensile_wheels: int        # wheels that ever went tensile
     history: dict = field(default_factory=dict)
     irregularity: str = ""     # the track-irregularity realisation of the case (seed, PSD, band), "" if none
+    tensile_known: bool = True  # False: the contact forces were not all seen (a ROS run's), tensile_* are not counts
 
 
 def selection(model, scenario):
@@ -109,9 +110,11 @@ def streamed_case_result(case, defl, force, states=None):
     if sc.outputs.vehicle_history and states is not None:
         histories += (body, contact, case.vehicle_ids)
     tensile = (contact[1:] < 0).sum(0) if states is not None else np.zeros(s.layout.n_wheels, int)
-    return case_result(model, sc, st, (msel, jsel), case.speed, case.speed_label, case.ic.name, s.dt, N,
-                       envelopes(force, defl), tensile, histories,
-                       irregularity="" if s.rails is None else s.rails.descriptions[0])
+    r = case_result(model, sc, st, (msel, jsel), case.speed, case.speed_label, case.ic.name, s.dt, N,
+                    envelopes(force, defl), tensile, histories,
+                    irregularity="" if s.rails is None else s.rails.descriptions[0])
+    r.tensile_known = states is not None
+    return r
 
 
 def simulate(scenario, speeds=None, labels=None, ic=None, model=None, progress=None, seeds=None):

@@ -206,10 +206,22 @@ def cmd_run(args):
     path = results.write_history(out, res, sc.outputs.units, fmt)
     print(md)
     if res.tensile_steps:
-        print(f"warning: {res.tensile_wheels} wheel(s) had a tensile contact force on {res.tensile_steps} wheel-steps "
-              f"(wheels never lift in this model, §2.2)", file=sys.stderr)
+        print(f"warning: {res.tensile_wheels} wheel(s) had a tensile contact force on {res.tensile_steps} wheel-steps; "
+              f"{results.TENSILE_ASSUMPTION}", file=sys.stderr)
     print(f"wrote {out / 'impact.csv'}" + (f" and {path}" if path else ""))
     return 0
+
+
+def _say_tensile(cases, sc, prefix=""):
+    """The CLI's summary of contact in tension: the share per speed (stdout) and the warning (stderr)."""
+    from . import results
+    shares = results.tensile_shares(cases, sc.speeds)
+    if not shares:
+        return
+    print(prefix + results.tensile_line(shares, results.speed_label(sc.outputs.units)))
+    warning = results.tensile_warning(shares)
+    if warning:
+        print(f"warning: {prefix}{warning}", file=sys.stderr)
 
 
 def cmd_sweep(args):
@@ -263,6 +275,7 @@ def cmd_sweep(args):
     results.write_tables(out, sc, model, ok, entries)
     report.write_report(sc, entries, out)
     failed = [e for e in entries if "error" in e]
+    _say_tensile(ok, sc)
     print(f"{len(ok)} of {len(entries)} cases done; wrote {out / 'impact.csv'}, {out / 'impact.md'}, {out / 'cases.csv'}")
     for e in failed:
         print(f"failed: {e['label']} / {e['ic']}: {e['error']}", file=sys.stderr)

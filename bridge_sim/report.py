@@ -110,6 +110,16 @@ class Grid:
     def any(self):
         return next(iter(self.results.values()), None)
 
+    def tensile_shares(self):
+        """results.tensile_shares of every successful case, per speed in sweep order."""
+        return results.tensile_shares(list(self.results.values()), self.speeds)
+
+    def tensile_share(self, ics, k):
+        """Share of the successful cases of initial conditions `ics` at speed index k in which a
+        contact force went below zero (NaN: none ran, or none is known)."""
+        rows = results.tensile_shares([self.results[(ic, k)] for ic in ics if (ic, k) in self.results])
+        return results.share_of(rows[0]) if rows else float("nan")
+
 
 def designated(model, scenario):
     """Member and joint indices of the report's designated items (bridge `report:` plus far-plane
@@ -182,6 +192,12 @@ def _ic_text(ic_spec, units):
     return "INITIAL CONDITIONS: " + ", ".join(parts)
 
 
+def tensile_text(grid, units):
+    """Markdown: the share of the cases per speed in which a contact force went below zero, and the
+    warning that the results assume a wheel that cannot leave the rail (if any did)."""
+    return results.tensile_markdown(grid.tensile_shares(), lambda v: f"{num(to_unit(v, 'speed', units['speed']))} {units['speed']}")
+
+
 def _speed_heads(grid, units):
     u = units["speed"]
     return [f"{num(to_unit(v, 'speed', u))} {u}" for v in grid.speeds]
@@ -233,6 +249,9 @@ def ic_table_csv(path, grid, ic, items, q, units):
     for h in heads:
         cols += [f"dynamic_{q.mname} @ {h} [{q.munit}]", f"dynamic_displ @ {h} [{q.junit}]", f"impact @ {h} [%]",
                  f"governing_sign @ {h}"]
+    cols += [f"tensile_contact_share @ {h} [-]" for h in heads]
+    # this table's case at each speed: 1 if a contact force went below zero, 0 if not ('' failed or not known)
+    tensile = [grid.tensile_share([ic], k) for k in range(len(grid.speeds))]
     r0 = next((grid.results[(ic, k)] for k in range(len(grid.speeds)) if (ic, k) in grid.results), None)
     with results.atomic(path, newline="") as f:
         w = csv.writer(f)
@@ -252,7 +271,7 @@ def ic_table_csv(path, grid, ic, items, q, units):
                 c = cell(r, what, i, conv)
                 dyn = [full(c["dynamic"]), ""] if what == "member" else ["", full(c["dynamic"])]
                 row += dyn + [full(c["impact"]), "+" if c["sign"] > 0 else "-"]
-            w.writerow(row)
+            w.writerow(row + [full(t) for t in tensile])
     return path
 
 
@@ -290,19 +309,21 @@ def write_table7(out_dir, scenario, grid, rows, units, reduced):
     with results.atomic(Path(out_dir) / "table7.csv", newline="") as f:
         w = csv.writer(f)
         w.writerow(["kind", "max_analytical_impact [%]", "arema_limit [%]", "test_max_impact [%]", "member",
-                    f"speed [{units['speed']}]", "initial_condition"])
+                    f"speed [{units['speed']}]", "initial_condition", "tensile_contact_share_at_speed [-]"])
         for kind, g, mid, k, ic, lim, test in rows:
             where = f"member {mid}, {heads[k]}, {ic}" if mid is not None else ""
             shown = fmt(g) if np.isfinite(g) and g >= 0 else DASH
             tested = f"{test:g}" if test is not None else DASH          # as given
             md.append(f"| {KIND_NAMES.get(kind, kind).upper()} | {shown} | {lim:.1f} | {tested} | {where} |")
             w.writerow([kind, full(g), full(lim), full(test) if test is not None else "", mid or "",
-                        full(to_unit(grid.speeds[k], "speed", units["speed"])) if k is not None else "", ic or ""])
+                        full(to_unit(grid.speeds[k], "speed", units["speed"])) if k is not None else "", ic or "",
+                        full(grid.tensile_share(grid.ics, k)) if k is not None else ""])
     md += ["", "Maximum over the designated members of each kind, both planes, every speed and initial condition "
            "(the larger of the tension and compression impacts, §5). AREMA: Chapter 15 §1.3.5, of the member "
            "where the maximum occurs" + (", reduced to 90 % for the ballasted deck." if reduced else
                                          "; not reduced for a ballasted deck, as R-447 §5.2 compares undamped results "
-                                         "with the full values." if scenario.bridge.deck == "ballasted" else "."), ""]
+                                         "with the full values." if scenario.bridge.deck == "ballasted" else "."), "",
+           tensile_text(grid, units)]
     results.write_text(Path(out_dir) / "table7.md", "\n".join(md))
 
 
@@ -453,7 +474,7 @@ def write_report(scenario, entries, out_dir, field_tests=None, history_member=No
           f"speed in {units['speed']}.", "",
           f"MAX. STATIC: the larger static extreme, with the other sign's in parentheses where the range has both; "
           f"DYNAMIC: the dynamic extreme of the governing sign; % IMPACT: the larger of the two signs' impacts (§5), "
-          f"{DASH} where it is negative or undefined.", ""]
+          f"{DASH} where it is negative or undefined.", "", tensile_text(grid, units)]
     for ic in grid.ics:
         md.append(ic_table_markdown(grid, ic, ic_specs.get(ic), items, q, units))
         written.append(ic_table_csv(out_dir / f"table_{case_name('', ic)}.csv", grid, ic, items, q, units))

@@ -49,17 +49,97 @@ def _fmt(x, digits=6):
     return f"{x:.{digits}g}"
 
 
-def impact_columns(units, girder):
+# ---------------------------------------------------------------- contact in tension
+TENSILE_ASSUMPTION = ("these results assume a wheel that cannot leave the rail (R-447 §2.2: wheels and rails always "
+                      "in contact, no wheel lift): where a contact force went below zero the wheel pulled on the rail, "
+                      "a real wheel would have lifted, and the impacts of those cases are not those of the real train")
+
+
+def tensile_contact(result):
+    """1 if a contact force of the case went below zero (a wheel pulled on the rail), 0 if none did,
+    None where the contact forces are not known (a ROS run whose vehicle states were not all collected)."""
+    if not getattr(result, "tensile_known", True):
+        return None
+    return int(result.tensile_steps > 0)
+
+
+def tensile_shares(cases, speeds=None):
+    """Per speed: (speed m/s, cases, cases in which a contact force went below zero, cases whose
+    contact forces are not known), over the CaseResults `cases`; in the order of `speeds` (speeds
+    without a case left out), or in the order first met."""
+    rows = {}
+    for r in cases:
+        row = rows.setdefault(float(r.speed), [0, 0, 0])
+        t = tensile_contact(r)
+        row[0] += 1
+        if t is None:
+            row[2] += 1
+        else:
+            row[1] += t
+    first = [] if speeds is None else [float(v) for v in speeds if float(v) in rows]
+    order = list(dict.fromkeys(first + list(rows)))           # a speed not in `speeds` is never dropped
+    return [(v, *rows[v]) for v in order]
+
+
+def share_of(row):
+    """The share (0-1) of a tensile_shares row's known cases that went tensile; NaN if none is known."""
+    _, n, k, unknown = row
+    return k / (n - unknown) if n > unknown else float("nan")
+
+
+def tensile_line(shares, speed_text):
+    """One line: per speed (`speed_text(v)`: '40 mph'), the cases in which a contact force went below zero."""
+    parts = []
+    for row in shares:
+        v, n, k, unknown = row
+        known = n - unknown
+        text = f"{speed_text(v)} {k} of {known} ({100.0 * share_of(row):.3g} %)" if known else f"{speed_text(v)} not known"
+        parts.append(text + (f", {unknown} case(s) not known" if unknown and known else ""))
+    return "Contact in tension (cases in which a wheel's contact force went below zero, per speed): " + "; ".join(parts) + "."
+
+
+def tensile_warning(shares):
+    """The warning that the results assume a wheel that cannot leave the rail, naming how many cases
+    went tensile; '' when none did."""
+    k = sum(row[2] for row in shares)
+    if not k:
+        return ""
+    known = sum(row[1] - row[3] for row in shares)
+    return f"a contact force went below zero in {k} of {known} cases; {TENSILE_ASSUMPTION}."
+
+
+def tensile_markdown(shares, speed_text):
+    """The tensile line and, if any case went tensile, the warning, as Markdown paragraphs."""
+    warning = tensile_warning(shares)
+    return f"{tensile_line(shares, speed_text)}\n\n" + (f"**Warning:** {warning}\n\n" if warning else "")
+
+
+def report_speed(v, unit):
+    """A speed (m/s) in the report's unit, rounded to 9 significant figures: the float noise of a
+    unit conversion or a speed range (50.00000000000001 mph) goes, any speed a scenario can state
+    stays. Machine columns keep the SI value in full (repr)."""
+    x = to_unit(float(v), "speed", unit)
+    return f"{float(f'{x:.9g}'):.15g}"
+
+
+def impact_columns(units, girder, tensile=False):
+    """Columns of impact.csv; `tensile`: with the case's tensile_contact_steps (run and sweep; not the
+    ROS monitor's file, which sees only the bridge's response)."""
     mq = ("moment", units["moment"]) if girder else ("force", units["force"])
     cols = ["case", f"speed [{units['speed']}]", "initial_condition", "item", "id", "kind", "plane"]
     for q, u in (mq, ("stress", units["stress"]), ("deflection", units["deflection"])):
         cols += [f"{w}_{q} [{u}]" for w in ("static_max", "static_min", "dynamic_max", "dynamic_min")]
     cols += ["impact_positive [%]", "impact_negative [%]", "impact [%]", "arema_limit [%]", "impact_undefined"]
-    return cols
+    return cols + (["tensile_contact_steps [-]"] if tensile else [])
 
 
-def impact_rows(result, units, girder, arema_limits=None):
-    """One row per member and per joint of one case."""
+def _tensile_steps(result):
+    return "" if tensile_contact(result) is None else result.tensile_steps
+
+
+def impact_rows(result, units, girder, arema_limits=None, tensile=False):
+    """One row per member and per joint of one case (`tensile`: as impact_columns)."""
+    extra = [_tensile_steps(result)] if tensile else []
     rows = []
     name = case_name(result.speed_label, result.initial_condition)
     speed = to_unit(result.speed, "speed", units["speed"])
@@ -75,48 +155,60 @@ def impact_rows(result, units, girder, arema_limits=None):
         lim = arema_limits[i] * 100 if arema_limits is not None else float("nan")
         rows.append([name, _fmt(speed), result.initial_condition, "member", mid, result.member_kinds[i], result.member_planes[i],
                      *map(_fmt, force), *map(_fmt, stress), "", "", "", "",
-                     _fmt(imp["member_pos"][i] * 100), _fmt(imp["member_neg"][i] * 100), _fmt(imp["member_gov"][i] * 100), _fmt(lim, 4), why_m[i]])
+                     _fmt(imp["member_pos"][i] * 100), _fmt(imp["member_neg"][i] * 100), _fmt(imp["member_gov"][i] * 100), _fmt(lim, 4), why_m[i],
+                     *extra])
     for i, jid in enumerate(result.joint_ids):
         vals = [st["joint_max"][i], st["joint_min"][i], dy["joint_max"][i], dy["joint_min"][i]]
         defl = [to_unit(v, "length", units["deflection"]) for v in vals]
         rows.append([name, _fmt(speed), result.initial_condition, "joint", jid, "joint", result.joint_planes[i],
                      "", "", "", "", "", "", "", "", *map(_fmt, defl),
-                     _fmt(imp["joint_pos"][i] * 100), _fmt(imp["joint_neg"][i] * 100), _fmt(imp["joint_gov"][i] * 100), "", why_j[i]])
+                     _fmt(imp["joint_pos"][i] * 100), _fmt(imp["joint_neg"][i] * 100), _fmt(imp["joint_gov"][i] * 100), "", why_j[i],
+                     *extra])
     return rows
 
 
-def write_impact_csv(path, results, units, girder, arema_limits=None, only=None):
-    """impact.csv: one row per case × member or joint. ``only``: (member ids, joint ids) to keep, or None."""
+def write_impact_csv(path, results, units, girder, arema_limits=None, only=None, tensile=False):
+    """impact.csv: one row per case × member or joint. ``only``: (member ids, joint ids) to keep, or None;
+    ``tensile``: with each case's tensile_contact_steps."""
     with atomic(path, newline="") as f:
         w = csv.writer(f)
-        w.writerow(impact_columns(units, girder))
+        w.writerow(impact_columns(units, girder, tensile))
         for r in results:
-            for row in impact_rows(r, units, girder, arema_limits):
+            for row in impact_rows(r, units, girder, arema_limits, tensile):
                 if only is None or row[4] in (only[0] if row[3] == "member" else only[1]):
                     w.writerow(row)
 
 
 def write_cases_csv(path, entries, units):
     """cases.csv: one row per case with its status (ok, failed, or not run: the sweep was
-    interrupted), dt, steps and tensile contacts."""
+    interrupted), dt, steps and tensile contacts, and the share of the speed's cases that went tensile."""
+    shares = {row[0]: row for row in tensile_shares([e["result"] for e in entries if e.get("result") is not None])}
     with atomic(path, newline="") as f:
         w = csv.writer(f)
         w.writerow(cases_columns(units))
         for e in entries:
-            w.writerow(case_row(e, units))
+            row = shares.get(float(e["speed"]))
+            w.writerow(case_row(e, units) + [_share(row)])
+
+
+def _share(row):
+    return "" if row is None or row[1] == row[3] else repr(share_of(row))
 
 
 def cases_columns(units):
     return ["case", f"speed [{units['speed']}]", "initial_condition", "status", "dt [s]", "n_steps [-]",
-            "tensile_contact_steps [-]", "tensile_wheels [-]", "message", "track_irregularity"]
+            "tensile_contact_steps [-]", "tensile_wheels [-]", "message", "track_irregularity",
+            "tensile_contact_share_at_speed [-]"]
 
 
 def case_row(e, units):
+    """A row of cases.csv but its last column (the speed's tensile share, known when the sweep ends)."""
     r = e.get("result")
     status = "ok" if r is not None else "failed" if "error" in e else "not run (interrupted)"
     return [case_name(e["label"], e["ic"]), _fmt(to_unit(e["speed"], "speed", units["speed"])), e["ic"], status,
-            _fmt(r.dt) if r else "", r.n_steps if r else "", r.tensile_steps if r else "",
-            r.tensile_wheels if r else "", e.get("error", ""), r.irregularity if r else ""]
+            _fmt(r.dt) if r else "", r.n_steps if r else "", _tensile_steps(r) if r else "",
+            (r.tensile_wheels if tensile_contact(r) is not None else "") if r else "", e.get("error", ""),
+            r.irregularity if r else ""]
 
 
 def markdown_table(results, units, girder, members, joints, arema_limits=None):
@@ -198,7 +290,8 @@ class Progressive:
         self.girder = scenario.bridge.kind == "girder"
         self.limits = arema.scenario_limits(model, scenario)
         self.files = {}
-        for name, head in (("impact.csv", impact_columns(self.units, self.girder)), ("cases.csv", cases_columns(self.units))):
+        for name, head in (("impact.csv", impact_columns(self.units, self.girder, tensile=True)),
+                           ("cases.csv", cases_columns(self.units))):
             with atomic(self.out / name, newline="") as f:
                 csv.writer(f).writerow(head)
             self.files[name] = open(self.out / name, "a", newline="")
@@ -207,8 +300,8 @@ class Progressive:
         """Append one finished (or failed) case."""
         r = entry.get("result")
         if r is not None:
-            csv.writer(self.files["impact.csv"]).writerows(impact_rows(r, self.units, self.girder, self.limits))
-        csv.writer(self.files["cases.csv"]).writerow(case_row(entry, self.units))
+            csv.writer(self.files["impact.csv"]).writerows(impact_rows(r, self.units, self.girder, self.limits, tensile=True))
+        csv.writer(self.files["cases.csv"]).writerow(case_row(entry, self.units) + [""])   # the share: when all have run
         for f in self.files.values():
             f.flush()
 
@@ -229,16 +322,22 @@ def write_tables(out, scenario, model, cases, entries=None, impact_csv=True, par
     girder = scenario.bridge.kind == "girder"
     units = scenario.outputs.units
     if impact_csv:
-        write_impact_csv(out / "impact.csv", cases, units, girder, limits)
+        write_impact_csv(out / "impact.csv", cases, units, girder, limits, tensile=True)
     if entries is not None:
         write_cases_csv(out / "cases.csv", entries, units)
     msel, jsel = analysis.selection(model, scenario)
     md = markdown_table(cases, units, girder, {model.member_ids[i] for i in msel},
                         {model.joint_ids[j] for j in jsel}, limits)
-    head = f"# {scenario.name}\n\n" + (f"**PARTIAL: {partial}**\n\n" if partial else "") + irregularity_note(cases)
+    head = (f"# {scenario.name}\n\n" + (f"**PARTIAL: {partial}**\n\n" if partial else "") + irregularity_note(cases)
+            + (tensile_markdown(tensile_shares(cases, scenario.speeds), speed_label(units)) if cases else ""))
     with atomic(out / "impact.md") as f:
         f.write(head + md)
     return md
+
+
+def speed_label(units):
+    """speed (m/s) -> '40 mph' in the report's unit, 4 significant figures (as the tables' headings)."""
+    return lambda v: f"{_fmt(to_unit(v, 'speed', units['speed']), 4)} {units['speed']}"
 
 
 def irregularity_note(cases):
