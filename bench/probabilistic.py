@@ -140,7 +140,7 @@ def main():
             sc_report.realisations.count = args.realisations
         used = {m: montecarlo.stop_count(sc_report, local, m, msel, jsel) for m in local.member}
         keep = [e for e in entries if e["realisation"][1] < used[e["realisation"][0]][0]]
-        probreport.write(sc_report, keep, used, out)
+        probreport.write(sc_report, keep, used, out, deterministic=probreport.level_track(sc_report, model))
         print(f"wrote the report to {out} ({', '.join(f'{sc.realisations.models[m].name}: {n} realisations, converged {c}' for m, (n, c) in used.items())})")
     if not args.skip_dask:
         from distributed import LocalCluster

@@ -290,15 +290,27 @@ def _sweep_realisations(args, sc, model, out):
     entries, used = montecarlo.run(sc, str(Path(args.scenario).resolve()), msel, jsel, progress=not args.quiet,
                                    workers=args.workers, scheduler=args.scheduler, batch_size=args.batch,
                                    overrides=_overrides(args))
-    probreport.write(sc, entries, used, out)
+    probreport.write(sc, entries, used, out, deterministic=_level_track(sc, model))
     failed = [e for e in entries if "error" in e]
     for m, (n, conv) in sorted(used.items()):
-        print(f"{sc.realisations.models[m].name}: {n} realisations" + (" (converged)" if conv else ""))
+        name = sc.realisations.models[m].name
+        print(f"{name}: {n} realisations" + (" (converged)" if conv else ""))
+        _say_tensile([e["result"] for e in entries if e["realisation"][0] == m and "result" in e], sc, f"{name}: ")
     print(f"{len(entries) - len(failed)} of {len(entries)} cases done; wrote {out / 'probabilistic_impact.md'}, "
           f"{out / 'table7_probabilistic.md'}, {out / 'realisations.csv'}")
     for e in failed:
         print(f"failed: {e['label']} / {e['ic']} / realisation {e['realisation'][1]}: {e['error']}", file=sys.stderr)
     return 1 if failed else 0
+
+
+def _level_track(sc, model):
+    """probreport.level_track, the band plots' deterministic line; None (with a warning) if it fails."""
+    from . import probreport
+    try:
+        return probreport.level_track(sc, model)
+    except SimulationError as e:
+        print(f"warning: the level-track run failed, the band plots have no deterministic line: {e}", file=sys.stderr)
+        return None
 
 
 def cmd_modes(args):

@@ -11,13 +11,21 @@ realisation, and the rounds of sweeps that add realisations until the 95th perce
   is narrower than `tolerance` (percentage points) for every designated member and joint, speed and
   initial condition stops (the rule of `probabilistic.converged`). Rounds depend on the scenario
   only, so the count used is the same locally and on any cluster.
+* The rule looks at the main side of each designated item only: its impact against its larger
+  static extreme (the sign of its governing static force). A member whose static range has both
+  signs also has a reversal side (a diagonal's −166 psi against +3970), whose small static value
+  makes small increments large percentages; it is reported, never part of the rule. An item whose
+  impact is undefined (impact.py: static below the floor of its kind, or zero) is counted apart and
+  enters no percentile. Designated: the bridge file's `report.members` / `report.joints` with their
+  far-plane counterparts, or the scenario's `outputs` selection where the bridge names none
+  (report.designated).
 """
 import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import probabilistic
+from . import probabilistic, results
 from .errors import InputError
 
 
@@ -120,8 +128,11 @@ def apply(scenario, m):
 class Samples:
     """Impacts (%) of every realisation run, per model: member[m] (K, n_ic, n_speed, n_members),
     joint[m] likewise, ok[m] (K, n_ic, n_speed); seeds[m] (K,); errors: failed cases' messages.
-    main[m]: the members' impact against their larger static extreme only (the main sign, without
-    a diagonal's reversal side, whose small static value makes small increments large percentages)."""
+    member/joint: the governing impact (the larger of the two signs', §5). main[m], main_joint[m]:
+    the impact against the item's larger static extreme only (the main side, the stopping rule's);
+    reversal[m]: the members' impact against the other static extreme (NaN where the static range
+    has one sign); tensile[m] (K, n_ic, n_speed): 1 where a contact force of the case went below
+    zero, 0 where none did, -1 not known. NaN: an undefined impact (impact.py)."""
     models: list
     ics: list
     speeds: list
@@ -133,6 +144,21 @@ class Samples:
     errors: dict
     template: object = None          # one CaseResult (ids, kinds, planes, statics)
     main: dict = field(default_factory=dict)
+    main_joint: dict = field(default_factory=dict)
+    reversal: dict = field(default_factory=dict)
+    tensile: dict = field(default_factory=dict)
+
+    PER_MODEL = ("member", "joint", "ok", "main", "main_joint", "reversal", "tensile")
+
+    def first(self, n):
+        """The same samples, of the first n realisations of every model (seeds do not depend on rounds)."""
+        return dataclasses.replace(self, **{f: {m: a[:n] for m, a in getattr(self, f).items()} for f in self.PER_MODEL},
+                                   seeds={m: a[:n] for m, a in self.seeds.items()})
+
+
+def main_sign(st_max, st_min):
+    """True where an item's larger static extreme is its maximum (its main side is positive)."""
+    return np.abs(np.asarray(st_max, float)) >= np.abs(np.asarray(st_min, float))
 
 
 def gather(scenario, entries):
@@ -154,9 +180,10 @@ def gather(scenario, entries):
     nm, nj = len(template.member_ids), len(template.joint_ids)
     for m, cases in sorted(by_model.items()):
         K = 1 + max(k for k, _, _ in cases)
-        mem, jnt = np.full((K, n_ic, n_sp, nm), np.nan), np.full((K, n_ic, n_sp, nj), np.nan)
-        main = np.full((K, n_ic, n_sp, nm), np.nan)
+        mem, main, rev = (np.full((K, n_ic, n_sp, nm), np.nan) for _ in range(3))
+        jnt, jmain = (np.full((K, n_ic, n_sp, nj), np.nan) for _ in range(2))
         ok = np.zeros((K, n_ic, n_sp), bool)
+        tensile = np.full((K, n_ic, n_sp), -1, np.int8)
         seeds = np.zeros(K, np.int64)
         for (k, ic, i), e in cases.items():
             seeds[k] = e["realisation"][2]
@@ -164,26 +191,41 @@ def gather(scenario, entries):
             if r is None:
                 out.errors[(m, k, ic, i)] = e.get("error", "")
                 continue
-            mem[k, ic, i] = r.impact["member_gov"] * 100.0
-            jnt[k, ic, i] = r.impact["joint_gov"] * 100.0
-            big = np.abs(r.static["member_max"]) >= np.abs(r.static["member_min"])
-            main[k, ic, i] = np.where(big, r.impact["member_pos"], r.impact["member_neg"]) * 100.0
+            imp, st = r.impact, r.static
+            mem[k, ic, i] = imp["member_gov"] * 100.0
+            jnt[k, ic, i] = imp["joint_gov"] * 100.0
+            big = main_sign(st["member_max"], st["member_min"])
+            main[k, ic, i] = np.where(big, imp["member_pos"], imp["member_neg"]) * 100.0
+            rev[k, ic, i] = np.where(big, imp["member_neg"], imp["member_pos"]) * 100.0
+            jmain[k, ic, i] = np.where(main_sign(st["joint_max"], st["joint_min"]), imp["joint_pos"], imp["joint_neg"]) * 100.0
+            t = results.tensile_contact(r)
+            tensile[k, ic, i] = -1 if t is None else t
             ok[k, ic, i] = True
         out.member[m], out.joint[m], out.ok[m], out.seeds[m], out.main[m] = mem, jnt, ok, seeds, main
+        out.main_joint[m], out.reversal[m], out.tensile[m] = jmain, rev, tensile
     return out
 
 
+def rule_samples(samples, m, msel, jsel):
+    """The samples the stopping rule checks, (K, n_ic, n_speed, items): the main side of the
+    designated members, then of the designated joints (hand-made Samples without main_joint: the
+    joints' governing impact)."""
+    joints = samples.main_joint.get(m, samples.joint[m])
+    return np.concatenate([samples.main[m][..., msel], joints[..., jsel]], axis=-1)
+
+
 def converged(samples, m, msel, jsel, tolerance, confidence):
-    """Whether model m's 95th percentile has converged for every designated item, speed and
-    initial condition (over the realisations that ran there)."""
+    """Whether model m's 95th percentile has converged on the main side of every designated item,
+    at every speed and initial condition (over the realisations that ran there; an undefined
+    impact is left out of the percentile, an item undefined in every realisation out of the rule)."""
     ok = samples.ok[m]
+    x_all = rule_samples(samples, m, msel, jsel)
     for ic in range(ok.shape[1]):
         for i in range(ok.shape[2]):
             rows = ok[:, ic, i]
             if not rows.any():
                 continue
-            x = np.concatenate([samples.member[m][rows, ic, i][:, msel], samples.joint[m][rows, ic, i][:, jsel]], axis=1)
-            if not probabilistic.converged(x, tolerance, 95.0, confidence):
+            if not probabilistic.converged(x_all[rows, ic, i], tolerance, 95.0, confidence):
                 return False
     return True
 
@@ -195,11 +237,8 @@ def stop_count(scenario, samples, m, msel, jsel):
     K = samples.ok[m].shape[0]
     for n in range(spec.round, K + spec.round, spec.round):
         n = min(n, K)
-        if spec.tolerance is not None:
-            first = dataclasses.replace(samples, member={m: samples.member[m][:n]}, joint={m: samples.joint[m][:n]},
-                                        ok={m: samples.ok[m][:n]}, main={m: samples.main[m][:n]})
-            if converged(first, m, msel, jsel, spec.tolerance, spec.confidence):
-                return n, True
+        if spec.tolerance is not None and converged(samples.first(n), m, msel, jsel, spec.tolerance, spec.confidence):
+            return n, True
     return K, False
 
 
@@ -224,5 +263,5 @@ def run(scenario, scenario_path, msel, jsel, progress=True, **sweep_args):
                 active.remove(m)
         if progress and active:
             print(f"realisations: {', '.join(f'{spec.models[m].name} {done[m]}' for m in active)} "
-                  f"(95th-percentile interval not yet within {spec.tolerance} points)")
+                  f"(95th-percentile interval, main side, not yet within {spec.tolerance} points)")
     return entries, {m: (done[m], conv[m]) for m in done}

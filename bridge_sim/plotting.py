@@ -67,9 +67,12 @@ def history_vs_static(path, t, dynamic, t_static, static, title, ylabel):
     return _save(fig, path)
 
 
-def impact_band(path, speeds, band, lines, title, speed_unit, limits=()):
+def impact_band(path, speeds, band, lines, title, speed_unit, limits=(), tests=(), deterministic=None, tensile=()):
     """Impact (%) against speed of a probabilistic sweep: `band` (label, lower, upper) shaded,
-    `lines` [(label, values)] drawn over it, `limits` [(label, percent)] as horizontal lines (AREMA)."""
+    `lines` [(label, values)] drawn over it, `limits` [(label, percent)] as horizontal lines (AREMA),
+    `tests` [(label, percent)] dashed horizontal lines (field-test maxima), `deterministic` (label,
+    values) the level-track result, `tensile` [(speed, impact, share)] marked where a contact force
+    went below zero in that share of the cases."""
     fig, ax = _figure()
     x = np.asarray(speeds, float)
     label, lo, hi = band
@@ -77,14 +80,28 @@ def impact_band(path, speeds, band, lines, title, speed_unit, limits=()):
     for k, (name, y) in enumerate(lines):
         ax.plot(x, np.asarray(y, float), linestyle=STYLES[k % len(STYLES)], color=("tab:blue", "0.2", "tab:purple")[k % 3],
                 linewidth=1.4, label=name)
+    if deterministic is not None:
+        name, y = deterministic
+        ax.plot(x, np.asarray(y, float), color="black", marker="o", markersize=4, linewidth=1.2, label=name)
     for name, v in limits:
         ax.axhline(v, color="tab:red", linewidth=1.5, label=name)
+    for name, v in tests:
+        ax.axhline(v, color="tab:green", linewidth=1.5, linestyle="--", label=name)
+    if tensile:
+        tx, ty, share = (np.array(c, float) for c in zip(*tensile))
+        ax.plot(tx, ty, linestyle="none", marker="X", markersize=8, color="tab:orange",
+                label="contact went tensile (share of cases)")
+        for a, b, f in zip(tx, ty, share):
+            ax.annotate(f"{100 * f:.0f} %", (a, b), textcoords="offset points", xytext=(0, 7), ha="center", fontsize=7,
+                        color="tab:orange")
     ax.set_xlabel(f"speed [{speed_unit}]")
     ax.set_ylabel("impact [%]")
     ax.set_title(title, fontsize=10)
     ax.grid(True, alpha=0.3)
     if x.size > 1:
-        ax.set_xlim(x.min(), x.max())
+        pad = 0.03 * (x.max() - x.min())                # room for the markers at the ends
+        ax.set_xlim(x.min() - pad, x.max() + pad)
+    ax.margins(y=0.08)
     ax.legend(fontsize=8, loc="best")
     return _save(fig, path)
 
@@ -107,10 +124,12 @@ def histogram(path, values, title, xlabel, lines=()):
     return _save(fig, path)
 
 
-def percentile_convergence(path, series, title):
+def percentile_convergence(path, series, title, tolerance=None):
     """A percentile's estimate against the number of realisations, one panel (own scale) per series
-    [(label, counts, estimate, lower, upper)] with its confidence interval shaded (gaps where a
-    bound is not reached yet)."""
+    [(label, counts, estimate, lower, upper)]: its confidence interval shaded where both bounds are
+    reached, the lower bound dashed where the upper one is not reached yet; on the right-hand axis
+    (log scale) the interval's width against `tolerance` (a horizontal line), the width the
+    stopping rule asks for."""
     cols = 1 if len(series) == 1 else 2
     rows = -(-len(series) // cols)
     fig = Figure(figsize=(SIZE[0], max(SIZE[1], 2.6 * rows)), dpi=DPI)
@@ -118,12 +137,31 @@ def percentile_convergence(path, series, title):
     for k, (name, counts, est, lo, hi) in enumerate(series):
         ax = fig.add_subplot(rows, cols, k + 1)
         n = np.asarray(counts, float)
-        line, = ax.plot(n, np.asarray(est, float), marker=MARKERS[k % len(MARKERS)], markersize=3)
-        ax.fill_between(n, np.asarray(lo, float), np.asarray(hi, float), color=line.get_color(), alpha=0.2, linewidth=0)
+        lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+        line, = ax.plot(n, np.asarray(est, float), marker=MARKERS[k % len(MARKERS)], markersize=3, label="95th percentile")
+        both = np.isfinite(lo) & np.isfinite(hi)
+        if both.any():
+            ax.fill_between(n, lo, hi, where=both, color=line.get_color(), alpha=0.2, linewidth=0, label="interval")
+        only_lo = np.isfinite(lo) & ~np.isfinite(hi)
+        if only_lo.any():
+            ax.plot(n[only_lo], lo[only_lo], color=line.get_color(), linestyle="--", linewidth=1.0,
+                    label="lower bound (no upper bound yet)")
         ax.set_title(name, fontsize=8)
         ax.set_xlabel("realisations", fontsize=8)
         ax.set_ylabel("95th percentile [%]", fontsize=8)
         ax.tick_params(labelsize=7)
         ax.grid(True, alpha=0.3)
+        width = hi - lo
+        tw = ax.twinx()
+        tw.plot(n, width, color="0.45", linewidth=1.0, linestyle=":", label="interval width")
+        if tolerance is not None:
+            tw.axhline(tolerance, color="tab:red", linewidth=1.2, linestyle="--", label=f"tolerance {tolerance:g} points")
+        if np.any(np.isfinite(width) & (width > 0)) or tolerance is not None:
+            tw.set_yscale("log")
+        tw.set_ylabel("interval width [points]", fontsize=7)
+        tw.tick_params(labelsize=7)
+        handles = ax.get_legend_handles_labels()
+        more = tw.get_legend_handles_labels()
+        ax.legend(handles[0] + more[0], handles[1] + more[1], fontsize=6, loc="best")
     fig.suptitle(title, fontsize=10)
     return _save(fig, path)

@@ -14,7 +14,10 @@ after it. Every statistic is computed per item over the realisations.
   interval from the beta distribution.
 * Convergence: the width of the 95th percentile's interval against a tolerance.
 
-A sample that is NaN (an impact undefined for that item) makes that item's statistics NaN.
+A sample that is NaN (an impact undefined for that item) makes that item's statistics NaN in
+`summarise`; `summarise_defined` instead counts such samples apart ("undefined") and computes each
+item's statistics over its defined samples only (its own n), so an undefined impact never enters a
+percentile; the convergence rule uses the latter.
 """
 import numpy as np
 from scipy import stats
@@ -91,6 +94,33 @@ def summarise(samples, limit=None, confidence=CONFIDENCE, percentiles=PERCENTILE
     return out
 
 
+def summarise_defined(samples, limit=None, confidence=CONFIDENCE, percentiles=PERCENTILES):
+    """As `summarise`, each item over its defined (finite) samples only: "n" (per item) counts
+    them, "undefined" the samples left out; NaN statistics where an item has no defined sample."""
+    x = np.asarray(samples, float)
+    shape = x.shape[1:]
+    flat = x.reshape(x.shape[0], -1)
+    ok = np.isfinite(flat)
+    n_def = ok.sum(axis=0)
+    lim = None if limit is None else np.broadcast_to(np.asarray(limit, float), shape).reshape(-1)
+    out = {}
+    for n in np.unique(n_def[n_def > 0]):
+        cols = np.nonzero(n_def == n)[0]
+        # column by column the defined values keep their order (the first n realisations stay first)
+        sub = flat[:, cols].T[ok[:, cols].T].reshape(cols.size, n).T
+        s = summarise(sub, None if lim is None else lim[cols], confidence, percentiles)
+        for key, v in s.items():
+            if key == "n":
+                continue
+            out.setdefault(key, np.full(flat.shape[1], -1 if key == "exceed_k" else np.nan))[cols] = v
+    if not out:                       # nothing defined anywhere: the keys summarise gives, all NaN
+        out = {k: np.full(flat.shape[1], np.nan) for k in summarise(np.zeros((2, 1)), 0.0 if limit is not None else None,
+                                                                      confidence, percentiles) if k != "n"}
+    out = {k: v.reshape(shape) for k, v in out.items()}
+    out["n"], out["undefined"] = n_def.reshape(shape), (x.shape[0] - n_def).reshape(shape)
+    return out
+
+
 def ci_width(samples, q=95.0, confidence=CONFIDENCE):
     """Width of the q-th percentile's interval per item (NaN while a bound is unreachable)."""
     _, lo, hi = percentile(samples, q, confidence)
@@ -99,12 +129,12 @@ def ci_width(samples, q=95.0, confidence=CONFIDENCE):
 
 def converged(samples, tolerance, q=95.0, confidence=CONFIDENCE):
     """Whether every item's q-th-percentile interval is narrower than `tolerance` (same units as
-    the samples). Items that are NaN in every sample (undefined impacts) are ignored; an interval
-    not yet bounded is not converged."""
-    x = np.asarray(samples, float)
-    w = ci_width(x, q, confidence)
-    undefined = np.all(np.isnan(x), axis=0)
-    relevant = ~undefined
+    the samples), each over its defined samples (`summarise_defined`): an undefined sample (NaN)
+    enters no percentile, an item undefined in every sample is ignored; an interval not yet
+    bounded is not converged."""
+    s = summarise_defined(samples, None, confidence, (q,))
+    w = s[f"p{q:g}_hi"] - s[f"p{q:g}_lo"]
+    relevant = s["n"] > 0
     return bool(np.all(w[relevant] < tolerance)) if relevant.any() else True
 
 

@@ -182,3 +182,111 @@ def _first(samples, K):
     import dataclasses
     return dataclasses.replace(samples, member={0: samples.member[0][:K]}, joint={0: samples.joint[0][:K]},
                                ok={0: samples.ok[0][:K]}, main={0: samples.main[0][:K]})
+
+
+# ---------------------------------------------------------------- the stopping rule: main side, undefined apart
+def _samples(main, reversal, joint_main, template=None):
+    """Samples of one model, one initial condition: the governing impact is the larger of the main
+    and the reversal side's (§5), as montecarlo.gather makes it."""
+    from bridge_sim import montecarlo
+    K, n_sp, _ = main.shape
+    gov = np.fmax(main, reversal)
+    add = lambda a: a[:, None]                                             # noqa: E731
+    return montecarlo.Samples(["FRA class 4"], ["none"], [10.0 * (k + 1) for k in range(n_sp)], [f"{k}" for k in range(n_sp)],
+                              {0: add(gov)}, {0: add(joint_main)}, {0: np.ones((K, 1, n_sp), bool)}, {0: np.arange(K)}, {},
+                              template, main={0: add(main)}, main_joint={0: add(joint_main)}, reversal={0: add(reversal)},
+                              tensile={0: np.zeros((K, 1, n_sp), np.int8)})
+
+
+def _width_by_hand(x, n):
+    """Width of the 95th percentile's 95 % interval over the first n of x: x(u) - x(l), order statistics."""
+    l, u, _ = pb.order_ranks(n, 0.95)
+    x = np.sort(x[:n])
+    return x[u - 1] - x[l - 1]
+
+
+def test_the_stopping_rule_checks_the_main_side_of_the_designated_items_only():
+    """Members 0 and 1 designated: member 1 has a reversal side 40 times as wide as its main side,
+    member 2 (not designated) is wider still. The rule stops as soon as the main sides' widest
+    interval, by hand, is below the tolerance; the governing impact (reversal included) would not."""
+    from bridge_sim import montecarlo
+    from types import SimpleNamespace
+    rng = np.random.default_rng(20)
+    K, n_sp = 200, 2
+    main = rng.normal(20.0, 1.0, (K, n_sp, 3))
+    reversal = np.full((K, n_sp, 3), np.nan)
+    reversal[:, :, 1] = rng.normal(20.0, 40.0, (K, n_sp))                # a diagonal's small static value
+    main[:, :, 2] = rng.normal(20.0, 80.0, (K, n_sp))                    # wide, but not designated
+    joint = rng.normal(10.0, 0.5, (K, n_sp, 1))
+    s = _samples(main, reversal, joint)
+    msel, jsel = [0, 1], [0]
+    w = {n: max(max(_width_by_hand(main[:, k, i], n) for k in range(n_sp) for i in msel),
+                max(_width_by_hand(joint[:, k, 0], n) for k in range(n_sp))) for n in (100, 150, 200)}
+    w_gov = {n: max(_width_by_hand(np.fmax(main, reversal)[:, k, i], n) for k in range(n_sp) for i in msel) for n in w}
+    assert w_gov[200] > 5 * w[100]
+    tol = 1.0001 * w[100]
+    assert montecarlo.converged(s, 0, msel, jsel, tol, 0.95)
+    assert not montecarlo.converged(s, 0, msel, jsel, 0.9999 * w[200], 0.95)
+    assert not montecarlo.converged(s, 0, [0, 1, 2], jsel, tol, 0.95)      # designating member 2 brings it in
+    spec = montecarlo.RealisationSpec(K, 447, tolerance=tol, round=50)
+    sc = SimpleNamespace(realisations=spec)
+    assert montecarlo.stop_count(sc, s, 0, msel, jsel) == (100, True)      # 50 < 72: no upper bound after one round
+    spec.tolerance = 0.5 * min(w.values())
+    assert montecarlo.stop_count(sc, s, 0, msel, jsel) == (200, False)
+    # the report names both: the rule's widest interval, and the reversal side's beside it
+    from bridge_sim import probreport
+    st = probreport.Stats(s, 0, np.full(3, 24.7), 0.95)
+    model = SimpleNamespace(member_ids=["1", "2", "3"], joint_ids=["J"])
+    want = max((_width_by_hand(main[:, k, i], K), k, i) for k in range(n_sp) for i in msel)
+    jwant = max((_width_by_hand(joint[:, k, 0], K), k) for k in range(n_sp))
+    got = probreport.widest_interval(st, model, (msel, jsel))
+    assert jwant[0] < want[0]                                             # the joint's spread is half the members'
+    assert got[0] == pytest.approx(want[0], rel=1e-12) and got[1:] == (f"member {want[2] + 1}", want[1])
+    rwant = max((_width_by_hand(reversal[:, k, 1], K), k) for k in range(n_sp))
+    w_rev, what, k = probreport.widest_interval(st, model, (msel, jsel), "reversal")
+    assert w_rev == pytest.approx(rwant[0], rel=1e-12) and (what, k) == ("member 2", rwant[1])
+    text = probreport._status(spec, {0: (K, False)}, 0, got, lambda k: f"{10 * (k + 1)} mph", (w_rev, what, k))
+    assert f"reported, not in the rule) the widest, member 2 at {10 * (k + 1)} mph, is {probreport.fmt(w_rev)} points wide" in text
+
+
+def test_undefined_impacts_are_counted_apart_and_enter_no_percentile():
+    """Member 2 carries no static load (undefined in every realisation); member 1's impact is
+    undefined in 3 realisations. The 95th percentile and its interval are those of member 1's 197
+    defined samples by hand (ranks for n = 197); member 2 is left out of the rule; the report counts
+    both apart and says why."""
+    from types import SimpleNamespace
+
+    from bridge_sim import montecarlo, probreport
+    rng = np.random.default_rng(21)
+    K = 200
+    main = rng.normal(20.0, 2.0, (K, 1, 3))
+    main[:, :, 2] = np.nan
+    main[[4, 50, 199], 0, 1] = np.nan
+    reversal = np.full_like(main, np.nan)
+    joint = rng.normal(10.0, 0.5, (K, 1, 1))
+    template = SimpleNamespace(static={"member_max": np.array([100.0, 90.0, 0.2]), "member_min": np.zeros(3),
+                                       "joint_max": np.array([0.01]), "joint_min": np.zeros(1)},
+                               member_kinds=["bottom_chord"] * 3)
+    s = _samples(main, reversal, joint, template)
+    x = main[:, 0, 1]
+    x = x[np.isfinite(x)]
+    assert x.size == 197
+    est, lo, hi = pb.percentile(x[:, None], 95.0)
+    l, u, _ = pb.order_ranks(197, 0.95)
+    assert (lo[0], hi[0]) == (np.sort(x)[l - 1], np.sort(x)[u - 1])
+    summary = pb.summarise_defined(main[:, 0, :])
+    assert list(summary["n"]) == [200, 197, 0] and list(summary["undefined"]) == [0, 3, 200]
+    assert (summary["p95"][1], summary["p95_lo"][1], summary["p95_hi"][1]) == (est[0], lo[0], hi[0])
+    assert summary["mean"][1] == pytest.approx(x.mean(), rel=1e-14) and np.isnan(summary["p95"][2])
+    w = max(hi[0] - lo[0], _width_by_hand(main[:, 0, 0], K), _width_by_hand(joint[:, 0, 0], K))
+    assert montecarlo.converged(s, 0, [0, 1, 2], [0], 1.0001 * w, 0.95)
+    assert not montecarlo.converged(s, 0, [0, 1, 2], [0], 0.9999 * w, 0.95)
+    st = probreport.Stats(s, 0, np.full(3, 24.7), 0.95)
+    model = SimpleNamespace(member_ids=["1", "2", "3"], joint_ids=["J"])
+    lines = probreport.undefined_items(st, model, ([0, 1, 2], [0]), template)
+    assert lines == ["member 2 in 3 of 200 cases",
+                     "member 3 in 200 of 200 cases (static below 1 % of the largest static of its kind 'bottom_chord')"]
+    spec = montecarlo.RealisationSpec(K, 447, tolerance=0.5, round=50)
+    text = probreport._status(spec, {0: (K, False)}, 0, probreport.widest_interval(st, model, ([0, 1, 2], [0])),
+                              undefined=lines)
+    assert text.endswith("; undefined impacts (counted apart, in no percentile): " + ", ".join(lines))
