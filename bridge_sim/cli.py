@@ -308,7 +308,7 @@ def _level_track(sc, model):
     from . import probreport
     try:
         return probreport.level_track(sc, model)
-    except SimulationError as e:
+    except (SimulationError, InputError) as e:        # diverged, or refused by the budget: the report goes on
         print(f"warning: the level-track run failed, the band plots have no deterministic line: {e}", file=sys.stderr)
         return None
 

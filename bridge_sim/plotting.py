@@ -92,7 +92,7 @@ def impact_band(path, speeds, band, lines, title, speed_unit, limits=(), tests=(
         ax.plot(tx, ty, linestyle="none", marker="X", markersize=8, color="tab:orange",
                 label="contact went tensile (share of cases)")
         for a, b, f in zip(tx, ty, share):
-            ax.annotate(f"{100 * f:.0f} %", (a, b), textcoords="offset points", xytext=(0, 7), ha="center", fontsize=7,
+            ax.annotate(f"{100 * f:.3g} %", (a, b), textcoords="offset points", xytext=(0, 7), ha="center", fontsize=7,
                         color="tab:orange")
     ax.set_xlabel(f"speed [{speed_unit}]")
     ax.set_ylabel("impact [%]")

@@ -300,7 +300,7 @@ def test_the_band_plots_draw_the_level_track_the_limit_the_field_test_and_the_te
         want = [k for k in range(2) if shares[k] > 0]
         np.testing.assert_allclose(marks.get_xdata(), [(50.0, 70.0)[k] for k in want], rtol=1e-12)
         assert list(marks.get_ydata()) == [p95[k] for k in want]
-        assert [t.get_text() for t in ax.texts] == [f"{100 * shares[k]:.0f} %" for k in want]
+        assert [t.get_text() for t in ax.texts] == [f"{100 * shares[k]:.3g} %" for k in want]
 
 
 def test_the_convergence_plot_shades_the_interval_and_draws_the_tolerance(run):
@@ -347,3 +347,25 @@ def test_the_convergence_plot_shades_the_interval_and_draws_the_tolerance(run):
         np.testing.assert_allclose(tl["interval width"].get_ydata(), exp[:, 2] - exp[:, 1], rtol=1e-12)
         assert list(tl[f"tolerance {TOL:g} points"].get_ydata()) == [TOL, TOL]
         assert tw.get_yscale() == "log"
+
+
+def test_a_failed_level_track_run_leaves_the_report_whole(tmp_path, monkeypatch, capsys):
+    """The level-track run comes after every realisation: if it fails, the report is written without
+    the deterministic line, and a warning says so (the realisations are not lost)."""
+    from bridge_sim.errors import SimulationError
+    path = probabilistic_tree(tmp_path, count=3)
+
+    def fails(*a, **k):
+        raise SimulationError("diverged at step 7")
+    monkeypatch.setattr(probreport, "level_track", fails)
+    figures = {}
+    save = plotting._save
+    monkeypatch.setattr(plotting, "_save", lambda fig, p: figures.setdefault(Path(p).name, fig) and save(fig, p))
+    capsys.readouterr()
+    assert cli.main(["sweep", str(path), "--quiet", "--workers", "1", "--out", str(tmp_path / "out")]) == 0
+    err = capsys.readouterr().err
+    assert "warning: the level-track run failed, the band plots have no deterministic line: diverged at step 7" in err
+    assert len(rows(tmp_path / "out" / "realisations.csv")) == 3 * 2
+    assert {r["level_track_impact [%]"] for r in rows(tmp_path / "out" / "probabilistic_impact.csv")} == {""}
+    bands = [f for name, f in figures.items() if name.startswith("prob_impact_")]
+    assert bands and all("deterministic, level track" not in lines_by_label(f.axes[0]) for f in bands)
