@@ -206,10 +206,22 @@ def cmd_run(args):
     path = results.write_history(out, res, sc.outputs.units, fmt)
     print(md)
     if res.tensile_steps:
-        print(f"warning: {res.tensile_wheels} wheel(s) had a tensile contact force on {res.tensile_steps} wheel-steps "
-              f"(wheels never lift in this model, §2.2)", file=sys.stderr)
+        print(f"warning: {res.tensile_wheels} wheel(s) had a tensile contact force on {res.tensile_steps} wheel-steps; "
+              f"{results.TENSILE_ASSUMPTION}", file=sys.stderr)
     print(f"wrote {out / 'impact.csv'}" + (f" and {path}" if path else ""))
     return 0
+
+
+def _say_tensile(cases, sc, prefix=""):
+    """The CLI's summary of contact in tension: the share per speed (stdout) and the warning (stderr)."""
+    from . import results
+    shares = results.tensile_shares(cases, sc.speeds)
+    if not shares:
+        return
+    print(prefix + results.tensile_line(shares, results.speed_label(sc.outputs.units)))
+    warning = results.tensile_warning(shares)
+    if warning:
+        print(f"warning: {prefix}{warning}", file=sys.stderr)
 
 
 def cmd_sweep(args):
@@ -271,6 +283,7 @@ def cmd_sweep(args):
     results.write_tables(out, sc, model, ok, entries)
     report.write_report(sc, entries, out)
     failed = [e for e in entries if "error" in e]
+    _say_tensile(ok, sc)
     print(f"{len(ok)} of {len(entries)} cases done; wrote {out / 'impact.csv'}, {out / 'impact.md'}, {out / 'cases.csv'}")
     for e in failed:
         print(f"failed: {e['label']} / {e['ic']}: {e['error']}", file=sys.stderr)
@@ -285,15 +298,27 @@ def _sweep_realisations(args, sc, model, out):
     entries, used = montecarlo.run(sc, str(Path(args.scenario).resolve()), msel, jsel, progress=not args.quiet,
                                    workers=args.workers, scheduler=args.scheduler, batch_size=args.batch,
                                    overrides=_overrides(args))
-    probreport.write(sc, entries, used, out)
+    probreport.write(sc, entries, used, out, deterministic=_level_track(sc, model))
     failed = [e for e in entries if "error" in e]
     for m, (n, conv) in sorted(used.items()):
-        print(f"{sc.realisations.models[m].name}: {n} realisations" + (" (converged)" if conv else ""))
+        name = sc.realisations.models[m].name
+        print(f"{name}: {n} realisations" + (" (converged)" if conv else ""))
+        _say_tensile([e["result"] for e in entries if e["realisation"][0] == m and "result" in e], sc, f"{name}: ")
     print(f"{len(entries) - len(failed)} of {len(entries)} cases done; wrote {out / 'probabilistic_impact.md'}, "
           f"{out / 'table7_probabilistic.md'}, {out / 'realisations.csv'}")
     for e in failed:
         print(f"failed: {e['label']} / {e['ic']} / realisation {e['realisation'][1]}: {e['error']}", file=sys.stderr)
     return 1 if failed else 0
+
+
+def _level_track(sc, model):
+    """probreport.level_track, the band plots' deterministic line; None (with a warning) if it fails."""
+    from . import probreport
+    try:
+        return probreport.level_track(sc, model)
+    except (SimulationError, InputError) as e:        # diverged, or refused by the budget: the report goes on
+        print(f"warning: the level-track run failed, the band plots have no deterministic line: {e}", file=sys.stderr)
+        return None
 
 
 def cmd_modes(args):
