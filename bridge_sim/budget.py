@@ -195,6 +195,11 @@ def _step_key(scenario, model, speeds, dts, travel):
         return "speeds"
     if solver.dt is not None:
         return "solver.dt"
+    from . import irregularity
+    if dt == irregularity.wave_dt(scenario, v):
+        spec, key = min(irregularity.irregular_specs(scenario), key=lambda sk: irregularity.shortest_wave(sk[0])[0])
+        key = spec.where[1] if spec.where else key
+        return f"{key}.{irregularity.shortest_wave(spec)[1]} (its shortest wave sets the automatic dt)"
     panel = float(np.min(np.diff(model.deck_x))) / (coupling.STEPS_PER_PANEL * v)
     if dt < coupling.accuracy_dt(model, solver, v) and dt < panel:
         return "trains (the vehicles' springs, dampers and masses set the stability limit)"

@@ -245,10 +245,11 @@ def case_limits(scenario, model, fleet, layout):
 
 def case_dt(scenario, model, speed, lim):
     """dt of one case (speed): the user's solver.dt, checked against the stability limit `lim` and
-    the panel crossing, or default_dt."""
+    the panel crossing, or default_dt, shortened where a track irregularity's shortest wave needs
+    it (irregularity.wave_dt: a user's dt too long for the wave is refused, an automatic one adapts)."""
     solver = scenario.solver
     if solver.dt is None:
-        return default_dt(model, solver, speed, lim.dt)
+        return min(default_dt(model, solver, speed, lim.dt), irregularity.wave_dt(scenario, speed))
     dt = solver.dt
     if dt >= lim.dt:
         what = lim.governing()

@@ -327,22 +327,36 @@ def _rounded(x, up):
     return (math.ceil(x * scale) if up else math.floor(x * scale)) / scale
 
 
-def check_resolution(scenario, speeds, dts):
-    """Refuse a track irregularity whose shortest wave the cases' time steps cannot resolve: at the
-    case of the longest step of travel v·dt it must span STEPS_PER_WAVELENGTH steps. Every irregular
-    track and every realisation model's irregularity is checked against the dts the cases run with."""
+def irregular_specs(scenario):
+    """[(spec, key)] of every irregular track and every realisation model's irregularity."""
     specs = [(t.irregularity, f"tracks[{i}].irregularity") for i, t in enumerate(scenario.tracks)
              if getattr(t, "irregularity", None) is not None]
     rs = getattr(scenario, "realisations", None)
     specs += [(m.irregularity, f"realisations.models[{i}].irregularity") for i, m in enumerate(rs.models if rs else [])
               if m.irregularity is not None]
+    return specs
+
+
+def wave_dt(scenario, speed):
+    """The longest dt at which the shortest wave of every irregularity spans STEPS_PER_WAVELENGTH
+    steps of travel at `speed` (inf on level rails): the automatic dt keeps to it, so an automatic
+    dt is never refused by check_resolution."""
+    waves = [shortest_wave(spec)[0] for spec, _ in irregular_specs(scenario)]
+    return min(waves) / (STEPS_PER_WAVELENGTH * speed) if waves else math.inf
+
+
+def check_resolution(scenario, speeds, dts):
+    """Refuse a track irregularity whose shortest wave the cases' time steps cannot resolve: at the
+    case of the longest step of travel v·dt it must span STEPS_PER_WAVELENGTH steps. Every irregular
+    track and every realisation model's irregularity is checked against the dts the cases run with."""
+    specs = irregular_specs(scenario)
     travel = np.asarray(speeds, float) * np.asarray(dts, float)
     i = int(np.argmax(travel))
     v, dt, step = float(np.asarray(speeds)[i]), float(np.asarray(dts)[i]), float(travel[i])
     N = STEPS_PER_WAVELENGTH
     for spec, key in specs:
         lam, sub, text = shortest_wave(spec)
-        if lam >= N * step:
+        if lam >= N * step * (1.0 - 1e-12):        # (wave_dt's own dt passes, whatever its rounding)
             continue
         file, key = spec.where or (scenario.file, key)
         need = _rounded(N * step, up=True)

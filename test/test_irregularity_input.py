@@ -128,6 +128,17 @@ def test_measured_file_missing(tmp_path, capsys):
 # and 1 µm ones died in a MemoryError).
 
 
+USER_DT = "1.16854 ms"      # test_warren's automatic dt at 60 mph on level rails, given as the user's
+
+
+def with_irregularity_at_user_dt(irr, dt=USER_DT):
+    """The irregularity, with a solver.dt of the user's: an automatic dt adapts to the shortest wave."""
+    def mutate(d):
+        d["tracks"][0]["irregularity"] = irr
+        d["solver"] = {"dt": dt}
+    return mutate
+
+
 def _with_dense_pair(gap):
     """GOOD with one more point `gap` (m) after chainage 0."""
     rows = GOOD.splitlines()
@@ -152,7 +163,7 @@ UNRESOLVED = [
 @pytest.mark.parametrize("name,irr,sub,words", UNRESOLVED, ids=[c[0] for c in UNRESOLVED])
 def test_a_wave_the_time_step_cannot_resolve_is_refused(tmp_path, capsys, name, irr, sub, words):
     """test_warren at 60 mph, dt 1.17 ms: v·dt = 3.13 cm, so a wave needs 0.627 m (20 × 0.03134 m, up)."""
-    paths = make_tree(tmp_path, scenario=with_irregularity(irr))
+    paths = make_tree(tmp_path, scenario=with_irregularity_at_user_dt(irr))
     rc, err = run_inprocess(["run", paths["scenarios"], "--speed", "60 mph", "--out", tmp_path / "out"], capsys)
     assert_one_line(rc, err, paths["scenarios"], f"{KEY}.{sub}", *words, "at 26.82 m/s", "v·dt = 0.0313 m",
                     "needs at least 20", "newmark period error is 0.82 %")
@@ -164,7 +175,11 @@ def test_a_wave_the_time_step_cannot_resolve_is_refused(tmp_path, capsys, name, 
 def test_measured_points_closer_than_the_time_step_resolves_are_refused(tmp_path, capsys, gap, words):
     """Points Δ apart carry waves down to 2Δ, which must span 20 steps: Δ >= 0.3134 m here."""
     csv_path, mutate = measured(tmp_path, _with_dense_pair(gap))
-    paths = make_tree(tmp_path, scenario=mutate)
+
+    def at_user_dt(d):
+        mutate(d)
+        d["solver"] = {"dt": USER_DT}
+    paths = make_tree(tmp_path, scenario=at_user_dt)
     rc, err = run_inprocess(["run", paths["scenarios"], "--speed", "60 mph", "--out", tmp_path / "out"], capsys)
     assert_one_line(rc, err, paths["scenarios"], f"{KEY}.file", *words, "profile.csv",
                     "resample the file to points at least 0.314 m apart")
@@ -174,6 +189,7 @@ def test_a_realisation_models_band_is_checked_too(tmp_path, capsys):
     def mutate(d):
         d["tracks"][0]["irregularity"] = FRA
         d["realisations"] = {"count": 2, "seed": 1, "models": [{"name": "fine", "irregularity": {**FRA, "band": ["1 cm", "100 m"]}}]}
+        d["solver"] = {"dt": USER_DT}
     paths = make_tree(tmp_path, scenario=mutate)
     rc, err = run_inprocess(["sweep", paths["scenarios"], "--quiet", "--workers", "1", "--out", tmp_path / "out"], capsys)
     assert_one_line(rc, err, paths["scenarios"], "realisations.models[0].irregularity.band", "0.319 steps of travel")
@@ -198,17 +214,45 @@ def test_the_check_uses_the_dt_each_case_runs_with(tmp_path):
             if solver:
                 d["solver"] = solver
         return load_scenario(make_tree(tmp_path / where, scenario=mutate)["scenarios"])
-    ok = scenario(20 * step * (1 + 1e-9), "above")
+    user = {"dt": f"{step / 26.8224!r} s"}                         # the automatic dt of 60 mph, as the user's
+    ok = scenario(20 * step * (1 + 1e-9), "above", solver=user)
     groups = coupling.setups(ok)
-    assert [g.dt for _, g in groups] == list(dict.fromkeys(coupling.case_dts(level).tolist()))
+    assert [g.dt for _, g in groups] == [step / 26.8224]
     with pytest.raises(InputError) as e:
-        coupling.setups(scenario(20 * step * (1 - 1e-9), "below"))
+        coupling.setups(scenario(20 * step * (1 - 1e-9), "below", solver=user))
     assert "26.82 m/s" in str(e.value) and "needs at least 20" in str(e.value)
     # 40 mph alone needs less: 20 × 17.88 m/s × dt
-    below = scenario(20 * step * (1 - 1e-9), "slow")
+    below = scenario(20 * step * (1 - 1e-9), "slow", solver=user)
     coupling.setups(below, speeds=[17.8816])
     suggested = float(str(e.value).split("solver.dt <= ")[1].split(" s")[0])
     coupling.setups(scenario(20 * step * (1 - 1e-9), "fixed", solver={"dt": f"{suggested!r} s"}))
+
+
+def test_an_automatic_dt_adapts_to_the_shortest_wave(tmp_path, capsys):
+    """With no solver.dt the time step is the program's to choose: it shortens to 20 steps of travel
+    per shortest wave (irregularity.wave_dt) where the bridge's own dt is longer, and keeps the
+    bridge's where it is shorter (a long wave changes nothing, to the bit); a wave so short that its
+    dt makes the run too long is refused by the step budget, naming the irregularity's key."""
+    from bridge_sim import coupling
+    from bridge_sim.config import load_scenario
+    level = load_scenario(make_tree(tmp_path / "level")["scenarios"])
+    level_dts = coupling.case_dts(level)
+
+    def scenario(where, irr):
+        return load_scenario(make_tree(tmp_path / where, scenario=with_irregularity(irr))["scenarios"])
+    harmonic = {"model": "harmonic", "amplitude": "1 mm", "wavelength": "0.3 m", "approach": "20 m", "taper": "5 m"}
+    short = scenario("short", harmonic)
+    dts = coupling.case_dts(short)
+    expect = np.minimum(level_dts, 0.3 / (20 * np.asarray(short.speeds)))
+    assert np.array_equal(dts, expect)
+    assert np.any(dts < level_dts)                                        # the wave governs at 60 mph at least
+    assert all(len(g.n_steps) for _, g in coupling.setups(short))          # accepted: no refusal
+    long_wave = scenario("long", {**harmonic, "wavelength": "30 m"})
+    assert np.array_equal(coupling.case_dts(long_wave), level_dts)
+    paths = make_tree(tmp_path / "tiny", scenario=with_irregularity({**FRA, "band": ["1 cm", "100 m"]}))
+    rc, err = run_inprocess(["run", paths["scenarios"], "--speed", "60 mph", "--max-steps", "1e5",
+                             "--out", tmp_path / "out"], capsys)
+    assert_one_line(rc, err, paths["scenarios"], f"{KEY}.band (its shortest wave sets the automatic dt)", "1e+05")
 
 
 @pytest.mark.parametrize("scheme,expected", [("newmark", 0.0082), ("central_difference", -0.0041)])
