@@ -309,15 +309,17 @@ def write_table7(out_dir, scenario, grid, rows, units, reduced):
     with results.atomic(Path(out_dir) / "table7.csv", newline="") as f:
         w = csv.writer(f)
         w.writerow(["kind", "max_analytical_impact [%]", "arema_limit [%]", "test_max_impact [%]", "member",
-                    f"speed [{units['speed']}]", "initial_condition", "tensile_contact_share_at_speed [-]"])
+                    f"speed [{units['speed']}]", "initial_condition", "tensile_contact_share_at_speed [-]",
+                    "speed_si [m/s]"])
         for kind, g, mid, k, ic, lim, test in rows:
             where = f"member {mid}, {heads[k]}, {ic}" if mid is not None else ""
             shown = fmt(g) if np.isfinite(g) and g >= 0 else DASH
             tested = f"{test:g}" if test is not None else DASH          # as given
             md.append(f"| {KIND_NAMES.get(kind, kind).upper()} | {shown} | {lim:.1f} | {tested} | {where} |")
             w.writerow([kind, full(g), full(lim), full(test) if test is not None else "", mid or "",
-                        full(to_unit(grid.speeds[k], "speed", units["speed"])) if k is not None else "", ic or "",
-                        full(grid.tensile_share(grid.ics, k)) if k is not None else ""])
+                        results.report_speed(grid.speeds[k], units["speed"]) if k is not None else "", ic or "",
+                        full(grid.tensile_share(grid.ics, k)) if k is not None else "",
+                        repr(float(grid.speeds[k])) if k is not None else ""])
     md += ["", "Maximum over the designated members of each kind, both planes, every speed and initial condition "
            "(the larger of the tension and compression impacts, §5). AREMA: Chapter 15 §1.3.5, of the member "
            "where the maximum occurs" + (", reduced to 90 % for the ballasted deck." if reduced else

@@ -431,3 +431,21 @@ def test_failed_case_is_shown(run, tmp_path):
     rows = parse_md_tables(text)[(broken[1]["ic"], "MEMBER")]
     head = speed_heads(entries, "mph")[[e["label"] for e in entries].index(broken[1]["label"]) % 2]
     assert all(r[f"{head}: % IMPACT"] == "failed" for r in rows)
+
+
+def test_table7_csv_prints_speeds_in_the_scenarios_unit_rounded(tmp_path, capsys):
+    """A speed range in mph (50 mph = 22.352 m/s, back to 50.00000000000001 mph by a float round
+    trip) is printed as the scenario states it in table7.csv's speed column, and in full (SI, repr)
+    in its machine column."""
+    from test_bad_input import make_tree
+
+    def ranged(d):
+        d["speeds"] = {"from": "30 mph", "to": "50 mph", "step": "10 mph", "unit": "mph"}
+        d.setdefault("outputs", {})["units"] = {"speed": "mph"}
+    path = make_tree(tmp_path, scenario=ranged)["scenarios"]
+    assert cli.main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1", "--quiet"]) == 0
+    with open(tmp_path / "out" / "table7.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert rows and {r["speed [mph]"] for r in rows} <= {"30", "40", "50"}, rows
+    for r in rows:
+        assert float(r["speed_si [m/s]"]) == pytest.approx(float(r["speed [mph]"]) * 0.44704, rel=1e-12)
