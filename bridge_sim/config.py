@@ -773,6 +773,9 @@ class DampingSpec:
 
 
 
+COUPLER_RAMP = 1.5      # m: the default solver.coupler_ramp (docs/scenarios.md, "Couplers")
+
+
 @dataclass
 class SolverSpec:
     coupling: str = "partitioned"
@@ -784,6 +787,7 @@ class SolverSpec:
     extra_time: float = 0.0
     steps_per_mode: int = 20
     allow_extreme: bool = False  # implausible values are warned about instead of refused
+    coupler_ramp: float = COUPLER_RAMP   # m of travel over which a coupler takes up an entry's jump (0: at once)
 
 
 @dataclass
@@ -836,6 +840,8 @@ def load_scenario(path, speeds=None):
     ics = _initial_conditions(s)
     damping = _damping(s)
     solver = _solver(ss)
+    if ss.has("coupler_ramp") and not any(t.train.couplers != "none" for t in traffic):
+        raise InputError(path, "solver.coupler_ramp", "given, but no train has couplers (couplers: universal_joint)")
     outputs = _outputs(s)
     realisations = None
     if s.has("realisations"):
@@ -973,6 +979,7 @@ def _solver(ss):
     dt = ss.raw("dt", "auto")
     if dt != "auto":
         solver.dt = ss.q("dt", "time", positive=True)
+    solver.coupler_ramp = ss.q("coupler_ramp", "length", default=COUPLER_RAMP, nonnegative=True)
     ss.done()
     return solver
 

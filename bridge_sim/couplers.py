@@ -27,6 +27,18 @@ The step split, for vehicles integrated in different components (ROS vehicle nod
     the same order everywhere, so every node and the in-process run get the same λ);
 (c) each component applies λ to its own bodies (:meth:`CouplerPart.correct`).
 The in-process run goes through the same three calls, so it equals the node system.
+
+Entries (R-447 §5): each vehicle gets its initial bounce, pitch and roll when its own first axle
+enters the span, so the stretch δ of a coupler between it and a car already on the span jumps by
+the offset of its coupler point (:meth:`CouplerSolve.entry_jump`). Taken at once, k_c times that
+sets a stiff joint ringing in its own mode, and where that mode lies among the bridge's the
+response depends on a stiffness that only stands for "rigid". So the coupler takes the jump up over
+a ramp of ``Couplers.ramp`` of travel (``solver.coupler_ramp``): λ = k_c (δ − δ0), the rest offset
+δ0 equal to the jump at the entry and gone along a cycloid by the ramp's end (:func:`ramp_left`,
+:meth:`CouplerSolve.rest`, in (b) as the right-hand side C d_free − δ0). A ramp of one step of
+travel or less is the jump at once. Every component knows every vehicle's entry step, so each
+takes the same jump of λ at the entry step and makes the accelerations of its vehicles on either
+side of the coupler consistent with it (``vehicles.VehicleComponent._apply_entries``).
 """
 from dataclasses import dataclass
 
@@ -45,6 +57,7 @@ class Couplers:
     lever_lead: np.ndarray    # (n_c,) l of the coupler point on the leading body, m (negative: behind its centroid)
     lever_trail: np.ndarray   # (n_c,) l of the coupler point on the trailing body, m (positive)
     stiffness: np.ndarray     # (n_c,) k_c, N/m
+    ramp: float = 0.0         # m of travel over which a coupler takes up an entry's jump (0: at once, R-447)
 
     @property
     def count(self):
@@ -78,7 +91,7 @@ class Couplers:
         remap = -np.ones(max(int(vehicles.max()) + 1, int(self.trail.max(initial=0)) + 1), int)
         remap[vehicles] = np.arange(vehicles.size)
         return Couplers(remap[self.lead[keep]], remap[self.trail[keep]], self.lever_lead[keep],
-                        self.lever_trail[keep], self.stiffness[keep])
+                        self.lever_trail[keep], self.stiffness[keep], self.ramp)
 
     def stiffness_matrix(self, n_vehicles, active):
         """k_c Cᵀ C (3V, 3V): the couplers' contribution to the vehicle block of [K]_R (eq. 6)."""
@@ -86,9 +99,26 @@ class Couplers:
         return C.T @ (self.stiffness[:, None] * C)
 
 
-def train_couplers(lead, trail, lever_lead, lever_trail, stiffness):
+def train_couplers(lead, trail, lever_lead, lever_trail, stiffness, ramp=0.0):
     return Couplers(np.asarray(lead, np.int64), np.asarray(trail, np.int64), np.asarray(lever_lead, float),
-                    np.asarray(lever_trail, float), np.asarray(stiffness, float))
+                    np.asarray(lever_trail, float), np.asarray(stiffness, float), float(ramp))
+
+
+def ramp_steps(ramp, speeds, dt):
+    """(S,): how many steps of travel the ramp (``Couplers.ramp``, m) is at each speed; 0 without one."""
+    return np.asarray(ramp, float) / (np.asarray(speeds, float) * dt)
+
+
+def ramp_left(entry, step, ramp_steps, before):
+    """(S, V): the share of each vehicle's entry offset its couplers have not yet taken up at `step`,
+    of the vehicles that entered at steps < `before`; entry (S, V) steps, ramp_steps (S,) (ramp_steps).
+    The couplers take up an offset along a cycloid, r(x) = x − sin(2πx)/2π over the ramp (x from 0
+    to 1; its first two derivatives vanish at both ends, so the joint's own stiff mode is hardly
+    excited), the first share at the entry step itself: a ramp of one step of travel or less takes
+    it all then (the jump at once)."""
+    x = (step - entry + 1) / np.maximum(ramp_steps, 1.0)[:, None]
+    on = (entry < before) & (entry <= step) & (x < 1.0)
+    return np.where(on, 1.0 - x + np.sin(2.0 * np.pi * x) / (2.0 * np.pi), 0.0)
 
 
 class CouplerSolve:
@@ -117,18 +147,35 @@ class CouplerSolve:
     def count(self):
         return self.couplers.count
 
-    def forces(self, points):
+    def forces(self, points, rest=None):
         """λ (S, n_c), N (tension of the spring positive), from every coupler point's free
-        displacement at n+1, points (S, n_c, 2): [..., 0] on the leading body, [..., 1] on the trailing."""
-        return rowdot(np.ascontiguousarray(points[..., 0] - points[..., 1]), self._SinvT)
+        displacement at n+1, points (S, n_c, 2): [..., 0] on the leading body, [..., 1] on the trailing.
+        rest: k_c δ0 (S, n_c) at n+1, the part of the entry jumps not yet taken up (:meth:`rest`),
+        λ = k_c (δ − δ0); None: δ0 = 0."""
+        delta = points[..., 0] - points[..., 1]
+        if rest is not None:
+            delta = delta - rest / self.couplers.stiffness
+        return rowdot(np.ascontiguousarray(delta), self._SinvT)
 
     def entry_jump(self, entering, ic):
         """The change of λ when the initial condition ic (S, 3) is imposed on the vehicles `entering`
-        (S, V) (vehicles.initial_condition_steps): k_c times the jump of δ, (S, n_c)."""
+        (S, V) (each at its own entry, vehicles.entry_steps): k_c times the jump of δ, (S, n_c). A
+        coupler between an entering vehicle and one already on the span takes the whole offset of
+        the one; between two entering at once, the difference of their offsets. `entering` may
+        also weigh each vehicle's offset (floats, :meth:`rest`)."""
         c = self.point_coef
         jump = ic[:, None, None, 0] * c[None, :, :, 0] + ic[:, None, None, 1] * c[None, :, :, 1]    # (S, n_c, 2)
-        jump = np.where(entering[:, self.point_vehicle], jump, 0.0)
+        jump = jump * entering[:, self.point_vehicle]
         return (jump[..., 0] - jump[..., 1]) * self.couplers.stiffness
+
+    def rest(self, entry, ic, step, ramp_steps, before):
+        """k_c δ0 (S, n_c) at `step`: the part of the jumps of the vehicles that entered at steps <
+        `before` (entry (S, V)) that the couplers have not yet taken up (``Couplers.ramp``,
+        ramp_left); λ = k_c (δ − δ0). With a ramp of ``ramp_steps`` (S,) steps of travel a coupler
+        reaches k_c δ smoothly instead of jumping; as the ramp shortens the response tends to the
+        jump's at once, which a ramp of one step or less is. None when nothing is left to take up."""
+        left = ramp_left(entry, step, ramp_steps, before)
+        return self.entry_jump(left, ic) if left.any() else None
 
     def part(self, vehicles):
         """This solve's side of a component holding the fleet's vehicles `vehicles` (in its order)."""
@@ -152,7 +199,7 @@ class CouplerPart:
         slots = [(loc, c, side) for loc, v in enumerate(self.vehicles)
                  for c, side in zip(*np.nonzero(solve.point_vehicle == v))]
         loc, c, side = (np.array(x, np.int64).reshape(-1) for x in zip(*slots)) if slots else (np.zeros(0, np.int64),) * 3
-        self.slot_coupler, self.slot_side = c, side
+        self.slot_coupler, self.slot_side, self.slot_vehicle = c, side, loc      # slot_vehicle: in component order
         self._y, self._phi = 3 * loc, 3 * loc + 1
         self._coef = solve.point_coef[c, side]                         # (k, 2)
         self.slots_of = {}                                             # fleet vehicle -> slice of its slots

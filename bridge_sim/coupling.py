@@ -19,7 +19,8 @@ from .bridge import BridgeModel
 from .contact import ContactMap, lumped_mass_into, to_deck_into, weights_at
 from .errors import InputError
 from .exchange import Exchange, VehicleEnd, check_finite
-from .vehicles import G_ACC, VehicleComponent, build_fleet, initial_condition_steps
+from .couplers import ramp_left, ramp_steps
+from .vehicles import G_ACC, VehicleComponent, build_fleet, entry_steps
 
 
 @njit(cache=True)
@@ -474,6 +475,15 @@ def run_monolithic(case, scenario, ic, recorder, progress=None):
     k, c, mu = fleet.k, fleet.c, fleet.Mu
     Kc = 0.0 if fleet.couplers is None else fleet.couplers.stiffness_matrix(V, fleet.active)   # couplers (§2.2)
     rails = None if case.rails is None else case.rails.copy()
+    entry = entry_steps(layout, case.speeds, dt, case.entry_x)      # (1, V): the same rule as partitioned
+    ramp = ramp_steps(0.0 if fleet.couplers is None else fleet.couplers.ramp, case.speeds, dt)
+    offsets = np.where(fleet.active, ic_vec, 0.0)                   # (V, 3): each vehicle's imposed offset
+
+    def coupler_rest(step, before):
+        """Cᵀ k_c δ0 at `step` of the entries at steps < `before` not yet taken up (couplers.ramp_left)."""
+        if not ramp[0] or not ic_vec.any():
+            return 0.0
+        return Kc @ (ramp_left(entry, step, ramp, before)[0][:, None] * offsets).ravel()
 
     def track(step):
         """The rail under the wheels at a step, (r, ṙ, r̈), each (n_w,): zero on level rails."""
@@ -496,6 +506,7 @@ def run_monolithic(case, scenario, ic, recorder, progress=None):
             A[n:, n:] = Gbig.T @ (coef[:, None] * Gbig)
         K[n:, n:] += Kc
         F = np.concatenate([-Nb.T @ (fleet.P0 + mu * G_ACC), np.zeros(3 * V)])   # static wheel loads
+        F[n:] += coupler_rest(step, step)                      # −Cᵀλ with λ = k_c (C q − δ0)
         if rails is not None:
             # the wheels ride v_b + r (eqs. 2-5): r, ṙ, r̈ are known forcing of both sides
             r, rd, rdd = track(step)
@@ -509,14 +520,14 @@ def run_monolithic(case, scenario, ic, recorder, progress=None):
     a = np.linalg.solve(M, F - C @ v - K @ x)
     if explicit:
         v = v - 0.5 * dt * a                                   # v holds v_{n-1/2}
-    entry = initial_condition_steps(fleet, layout, case.speeds, dt, case.entry_x)[0]   # same rule as partitioned
     for step in range(n_max + 1):
         v_now = v + 0.5 * dt * a if explicit else v
-        new = entry == step
+        new = entry[0] == step
         if new.any():
             if ic_vec.any():
                 for j in np.nonzero(new)[0]:
-                    x[n + 3 * j:n + 3 * j + 3] += np.where(fleet.active[j], ic_vec, 0.0)
+                    x[n + 3 * j:n + 3 * j + 3] += offsets[j]
+                F[n:] += coupler_rest(step, step + 1) - coupler_rest(step, step)   # a ramp takes it up later
                 a = np.linalg.solve(M, F - C @ v_now - K @ x)
                 if explicit:
                     v = v_now - 0.5 * dt * a

@@ -354,7 +354,7 @@ class VehicleEnd:
             if self._waiting:
                 raise Refused(INCOMPLETE, f"step {self.step}: coupler points still due from "
                               + ", ".join(self._name(v) for v in self.points_due))
-            forces = c.finish_step(c.couplers.forces(self._points))        # steps (b) and (c)
+            forces = c.finish_step(c.coupler_forces(self._points))         # steps (b) and (c)
             self._reset_points()
         self._kin = None
         self.step += 1

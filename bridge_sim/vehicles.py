@@ -25,7 +25,7 @@ from scipy.linalg import block_diag
 
 from . import integrators
 from .contact import WheelLayout
-from .couplers import STIFF_FACTOR, CouplerSolve, train_couplers
+from .couplers import STIFF_FACTOR, CouplerSolve, ramp_left, ramp_steps, train_couplers
 from .integrators import newmark_correct, newmark_predict, rowdot
 
 G_ACC = 9.80665
@@ -136,7 +136,7 @@ def build_fleet(scenario):
             lateral.append(track.offset + np.array([w[2] for w in wheels]) * track.rail_spacing / 2)
     fleet = Fleet(ids, models, np.array(Ms), np.array(Ks), np.array(Cs), np.array(act), np.vstack(G),
                   np.concatenate(k), np.concatenate(c), np.concatenate(Mu), np.concatenate(P0), np.concatenate(veh),
-                  train_couplers(*zip(*joints)) if joints else None)
+                  train_couplers(*zip(*joints), ramp=scenario.solver.coupler_ramp) if joints else None)
     layout = WheelLayout(np.concatenate(veh), np.concatenate(x_start), np.concatenate(direction).astype(float),
                          np.concatenate(lateral), np.array(fronts), np.array(vdir, float), ids)
     return fleet, layout
@@ -170,23 +170,11 @@ def _centroid(spec):
     return spec.centroid if spec.centroid is not None else 0.5 * (spec.axles[0] + spec.axles[-1])
 
 
-def initial_condition_steps(fleet, layout, speeds, dt, entry_x):
-    """(S, V) int: the step at which each vehicle gets its initial bounce, pitch and roll (§5): when
-    its first axle enters the span, or, for the vehicles of a coupled train (couplers.py), when the
-    first of them enters, all together, so that an imposed bounce does not jerk a stiff coupler."""
-    steps = entry_steps(layout, speeds, dt, entry_x)
-    if fleet.couplers is not None:
-        for lead, trail in sorted(zip(fleet.couplers.lead.tolist(), fleet.couplers.trail.tolist())):
-            first = np.minimum(steps[:, lead], steps[:, trail])
-            steps[:, lead] = steps[:, trail] = first
-        for lead, trail in sorted(zip(fleet.couplers.lead.tolist(), fleet.couplers.trail.tolist()), reverse=True):
-            steps[:, lead] = steps[:, trail] = np.minimum(steps[:, lead], steps[:, trail])
-    return steps
-
-
 def entry_steps(layout, speeds, dt, entry_x):
-    """(S, V) int: the first step at which each vehicle's first axle is on the span (§5: initial
-    conditions are applied then). A vehicle already on the span at t = 0 enters at step 0."""
+    """(S, V) int: the first step at which each vehicle's first axle is on the span. §5 imposes the
+    initial bounce and roll then, "at the time of the entry of each vehicle on the span", coupled or
+    not: a coupler between a vehicle that enters and one already on it takes the jump of its
+    stretch (couplers.CouplerSolve.entry_jump). A vehicle already on the span at t = 0 enters at step 0."""
     x_in = np.where(layout.vehicle_direction > 0, entry_x[0], entry_x[1])
     distance = layout.vehicle_direction * (x_in - layout.vehicle_front)            # still to travel
     steps = np.ceil(distance[None, :] / (np.asarray(speeds, float)[:, None] * dt) - 1e-9)
@@ -297,7 +285,7 @@ class VehicleComponent:
         ics = initial_condition if isinstance(initial_condition, (list, tuple)) else [initial_condition] * S
         self.ic = np.array([[0.0, 0.0, 0.0] if c is None else [c.bounce, c.pitch, c.roll] for c in ics])   # (S, 3)
         self.entry_x = entry_x             # (x at span start for forward, x at span end for reverse)
-        self.fleet_entry = initial_condition_steps(whole_fleet, whole_layout, self.speeds, dt, entry_x)   # (S, V whole)
+        self.fleet_entry = entry_steps(whole_layout, self.speeds, dt, entry_x)   # (S, V whole), §5: each its own
         self.entry_step = self.fleet_entry[:, indices]
         self._entry_steps = set(np.unique(self.entry_step).tolist())    # steps at which some vehicle enters
         if not self.integ.explicit:
@@ -312,6 +300,7 @@ class VehicleComponent:
                                        fleet.k, fleet.c, self._vehicle, self._static)
             self._warm_up()
         self.couplers = self.part = None       # the whole fleet's coupler solve, and this component's side of it
+        self._ramp = False                     # the couplers take up entry jumps at once (couplers.Couplers.ramp)
         wc = whole_fleet.couplers
         if wc is not None and wc.count:
             if self.integ.explicit:
@@ -321,6 +310,12 @@ class VehicleComponent:
             part = solve.part(indices)
             if part.count:
                 self.couplers, self.part = solve, part
+                # a coupled neighbour's entry jerks this component's vehicles too (_apply_entries)
+                joined = np.unique(solve.point_vehicle[part.slot_coupler])
+                self._entry_steps |= set(np.unique(self.fleet_entry[:, joined]).tolist())
+                self._slot_incidence = np.zeros((part.count, V))        # coupler point -> its vehicle
+                self._slot_incidence[np.arange(part.count), part.slot_vehicle] = 1.0
+                self._ramp = wc.ramp > 0.0
         self.coupler_force = np.zeros((S, 0 if self.couplers is None else self.couplers.count))   # λ, every coupler
         self.tensile_steps = np.zeros((S, nw), np.int64)
         self.tensile_total = 0             # wheel-steps with a tensile contact force, every case (a node's count)
@@ -358,22 +353,34 @@ class VehicleComponent:
         self.state = self.integ.start(zero, zero, self._body_force(w, wd))
 
     def _apply_entries(self, n, w, wd):
-        """Initial bounce, pitch and roll are imposed when a vehicle's first axle enters the span (§5)."""
+        """Initial bounce, pitch and roll are imposed when a vehicle's first axle enters the span (§5),
+        each vehicle at its own entry. With couplers, the stretch of a coupler between a vehicle that
+        enters and one that does not jumps (k_c times the jump of δ, CouplerSolve.entry_jump): the
+        accelerations at n of both, in whichever component each is, follow from the new forces."""
         if n not in self._entry_steps:
             return
-        new = self.entry_step == n
-        new &= self.ic.any(axis=1)[:, None]          # cases without initial conditions are left untouched
-        if not new.any():
+        has_ic = self.ic.any(axis=1)[:, None]        # cases without initial conditions are left untouched
+        new = (self.entry_step == n) & has_ic
+        reset = new
+        if self.part is not None:
+            # every component knows every vehicle's entry step, so each gets the same jump of λ at n;
+            # with a ramp, only the share the couplers take up at the entry step (couplers.ramp_left)
+            taken = (self.fleet_entry == n) & has_ic
+            if self._ramp:
+                taken = taken * (1.0 - ramp_left(self.fleet_entry, n, self._ramp_steps(), n + 1))
+            jump = self.couplers.entry_jump(taken, self.ic)
+            reset = new | (rowdot(np.abs(jump[:, self.part.slot_coupler]), self._slot_incidence) > 0.0)
+        if not reset.any():
             return
         mask = (new[..., None] & self.fleet.active[None]).reshape(self.S, -1)
         ic = np.tile(self.ic, (1, self.V))
         self.state[0] = np.where(mask, self.state[0] + ic, self.state[0])
         f = self._body_force(w, wd)
         if self.part is not None:
-            # k_c δ at n after the jump: λ of the last step (= k_c δ_n) plus the jump of δ; every
-            # vehicle of a coupled train enters at the same step, so each component knows it
-            entering = (self.fleet_entry == n) & self.ic.any(axis=1)[:, None]
-            f = f + self.part.body_force(self.coupler_force + self.couplers.entry_jump(entering, self.ic))
+            # λ at n after the jump: λ of the last step (= k_c (δ_n − δ0_n)) plus the jump it takes
+            self.coupler_force = self.coupler_force + jump
+            f = f + self.part.body_force(self.coupler_force)
+            mask = (reset[..., None] & self.fleet.active[None]).reshape(self.S, -1)
         self.integ.reset_acceleration(self.state, f, mask)
 
     def step(self, kinematics):
@@ -387,8 +394,23 @@ class VehicleComponent:
                                  "exchange.VehicleEnd, which exchanges the coupler points")
             points = np.empty((self.S, self.couplers.count, 2))
             self.part.scatter(self.coupler_points(), points)
-            lam = self.couplers.forces(points)
+            lam = self.coupler_forces(points)
         return self.finish_step(lam)
+
+    def coupler_forces(self, points):
+        """Step (b): λ (S, n_c) at n+1 of every coupler from every coupler point's free displacement,
+        points (S, n_c, 2) (couplers.CouplerSolve.forces), after free_step (at n = step_index)."""
+        return self.couplers.forces(points, self.coupler_rest(self.step_index + 1))
+
+    def coupler_rest(self, step):
+        """k_c δ0 (S, n_c) at `step` of the entries before it that the couplers have not yet taken up
+        (``solver.coupler_ramp``, couplers.ramp_left); None without a ramp."""
+        if not self._ramp:
+            return None
+        return self.couplers.rest(self.fleet_entry, self.ic, step, self._ramp_steps(), step)
+
+    def _ramp_steps(self):
+        return ramp_steps(self.couplers.couplers.ramp, self.speeds, self.dt)
 
     def coupler_points(self):
         """(S, k) free displacements at n+1 of this component's coupler points (after free_step)."""

@@ -12,13 +12,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from scipy.linalg import block_diag
 
 from bridge_sim import coupling
 from bridge_sim.analysis import simulate
 from bridge_sim.case import Case
-from bridge_sim.config import load_scenario
+from bridge_sim.config import InitialCondition, load_scenario
 from bridge_sim.errors import InputError
-from bridge_sim.vehicles import VehicleComponent
+from bridge_sim.vehicles import VehicleComponent, entry_steps
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "config" / "scenarios" / "test_warren.yaml"
@@ -27,7 +28,8 @@ TRAIN = ROOT / "config" / "trains" / "test_two_cars.yaml"
 FT, LBF_IN = 0.3048, 175.126835
 
 
-def coupled_scenario(tmp_path, stiffness=None, couplers="universal_joint", damping=True, integrator="newmark"):
+def coupled_scenario(tmp_path, stiffness=None, couplers="universal_joint", damping=True, integrator="newmark",
+                     ramp=None):
     train = yaml.safe_load(TRAIN.read_text())
     train["couplers"] = couplers
     if stiffness is not None:
@@ -39,7 +41,7 @@ def coupled_scenario(tmp_path, stiffness=None, couplers="universal_joint", dampi
     sc["bridge"] = str(BRIDGE)
     sc["trains"] = [{"train": str(tmp_path / "train.yaml"), "track": "main"}]
     sc["speeds"] = ["60 mph"]
-    sc["solver"] = {"integrator": integrator}
+    sc["solver"] = {"integrator": integrator, **({} if ramp is None else {"coupler_ramp": ramp})}
     sc["outputs"] = {"members": "all", "joints": "all"}
     (tmp_path / "scenario.yaml").write_text(yaml.safe_dump(sc))
     return tmp_path / "scenario.yaml"
@@ -166,10 +168,90 @@ def test_partitioned_equals_monolithic_with_couplers(coupled_runs):
 
 
 def test_couplers_change_the_response(coupled_runs):
-    """Joined cars move differently from free ones (the second car now gets its bounce/roll with
-    the first, and the joint transfers force): the answer moves."""
+    """Joined cars move differently from free ones (the joint transfers force, and takes the jump
+    of each car's entry): the answer moves."""
     d = peak_difference(coupled_runs["partitioned"], coupled_runs["uncoupled"])
     assert d["member"] > 0.01
+
+
+def test_partitioned_equals_monolithic_with_the_jump_taken_at_once(tmp_path):
+    """solver.coupler_ramp: 0 (each entry's jump on the joint at once): the same agreement."""
+    path = coupled_scenario(tmp_path, ramp="0 m")
+    runs = {}
+    for name in ("partitioned", "monolithic"):
+        s = load_scenario(path)
+        s.solver.coupling = name
+        runs[name] = simulate(s, ic=s.initial_conditions[1])[0]
+    d = peak_difference(runs["partitioned"], runs["monolithic"])
+    print(f"\ncoupled, jump at once, partitioned vs monolithic: members {d['member']:.2e}, joints {d['joint']:.2e}")
+    assert d["member"] < 0.005 and d["joint"] < 0.005
+
+
+def ramped_runs(tmp_path, stiffness, ramps):
+    """Peak responses of the coupled test case (60 mph, bounce and roll) for each ramp (m)."""
+    path = coupled_scenario(tmp_path, stiffness=stiffness)
+    out = []
+    for ramp in ramps:
+        s = load_scenario(path)
+        s.solver.coupler_ramp = ramp
+        out.append(simulate(s, ic=s.initial_conditions[1])[0])
+    return out
+
+
+def test_a_short_ramp_converges_to_the_jump_at_once(tmp_path):
+    """As the ramp shortens the response tends to the jump's at once: halving a ramp of 16 steps of
+    travel down to 2 at least halves the change of every peak each time (first order or better), and
+    a ramp of one step or less is the jump at once, to the bit. A 2e8 N/m joint (a spring whose own
+    period, about 85 ms, the steps resolve: its response to the jump is itself converged)."""
+    s = coupling.setup(load_scenario(coupled_scenario(tmp_path)))
+    travel = float(s.speeds[0]) * s.dt                      # m per step
+    steps = [16, 8, 4, 2]
+    ref, half, one, *ramped = ramped_runs(tmp_path, "2e8 N/m", [0.0, 0.5 * travel, travel] + [k * travel for k in steps])
+    for r in (half, one):
+        for key in ("member_max", "member_min", "joint_max", "joint_min"):
+            assert np.array_equal(r.dynamic[key], ref.dynamic[key])
+    d = [peak_difference(r, ref) for r in ramped]
+    for what in ("member", "joint"):
+        print(f"\n{what}s, ramp of {steps} steps: change of the peaks {[f'{x[what]:.2e}' for x in d]}")
+        assert d[0][what] > 1e-3                              # the ramp does something
+        for longer, shorter in zip(d, d[1:]):
+            assert shorter[what] < 0.5 * longer[what]
+
+
+def test_the_ramp_frees_a_stiff_joint_from_its_stiffness(tmp_path):
+    """Why a stiff joint takes up an entry's jump over a ramp by default: the jump at once rings the
+    joint in its own mode (about 100 Hz for the default stiffness, on this truss among the bridge's),
+    so the peaks depend on a stiffness that only stands for 'rigid' (here by more than 10 % between
+    the default and 1e12 N/m); over the default 1.5 m ramp the joint's mode is not excited and the
+    two agree within 0.5 %."""
+    from bridge_sim.config import COUPLER_RAMP
+    (tmp_path / "default").mkdir(), (tmp_path / "stiffer").mkdir()
+    default = ramped_runs(tmp_path / "default", None, [0.0, COUPLER_RAMP])
+    stiffer = ramped_runs(tmp_path / "stiffer", "1e12 N/m", [0.0, COUPLER_RAMP])
+    at_once, ramped = (peak_difference(a, b)["member"] for a, b in zip(default, stiffer))
+    print(f"\ndefault vs 1e12 N/m joint, member peaks: jump at once {at_once:.3f}, over the ramp {ramped:.4f}")
+    assert at_once > 0.1
+    assert ramped < 0.005
+
+
+@pytest.mark.parametrize("value, problem", [
+    ("-1 m", "must not be negative"),
+    ("2 kg", "not a length"),
+    ("fast", "cannot read 'fast' as a length"),
+    ([1, 2], "expected a length"),
+])
+def test_bad_coupler_ramp_is_refused(tmp_path, value, problem):
+    path = coupled_scenario(tmp_path, ramp=value)
+    with pytest.raises(InputError) as e:
+        load_scenario(path)
+    assert str(e.value).startswith(f"{path}: solver.coupler_ramp: ") and problem in str(e.value)
+    assert "\n" not in str(e.value)
+
+
+def test_coupler_ramp_without_couplers_is_refused(tmp_path):
+    path = coupled_scenario(tmp_path, couplers="none", ramp="1 m")
+    with pytest.raises(InputError, match=r"solver.coupler_ramp: given, but no train has couplers"):
+        load_scenario(path)
 
 
 def test_monolithic_stiffness_has_the_coupler_block(tmp_path):
@@ -204,14 +286,94 @@ def test_couplers_refuse_central_difference(tmp_path):
         coupling.setup(s)
 
 
-def test_coupled_train_gets_its_initial_condition_at_once(tmp_path):
-    """An imposed bounce on one car of a stiffly coupled pair would jerk the joint: every car of a
-    coupled train gets the initial condition when the first of them enters (vehicles.py)."""
-    from bridge_sim.vehicles import entry_steps, initial_condition_steps
-    s = Case(str(coupled_scenario(tmp_path))).setup
+def test_each_coupled_vehicle_gets_its_initial_condition_at_its_own_entry(tmp_path):
+    """R-447 §5: the initial conditions "were specified at the time of the entry of each vehicle on
+    the span", couplers or not: a coupled car gets them when its own first axle enters, the step it
+    gets them at without couplers (in a vehicle node's share of the train too)."""
+    (tmp_path / "c").mkdir(), (tmp_path / "f").mkdir()
+    coupled = Case(str(coupled_scenario(tmp_path / "c")), "60 mph", "bounce_roll")
+    free = Case(str(coupled_scenario(tmp_path / "f", couplers="none")), "60 mph", "bounce_roll")
+    s = free.setup
     entry = entry_steps(s.layout, s.speeds, s.dt, s.entry_x)[0]
-    ic = initial_condition_steps(s.fleet, s.layout, s.speeds, s.dt, s.entry_x)[0]
-    assert entry[1] > entry[0] and list(ic) == [entry[0], entry[0]]
+    # by hand: car 2's first axle is 46 + 8 ft behind car 1's, which starts on the span's first joint
+    assert list(entry) == [0, int(np.ceil(54 * FT / (s.speeds[0] * s.dt) - 1e-9))]
+    for case in (coupled, free):
+        assert list(case.vehicle_component([0, 1]).entry_step[0]) == list(entry)
+        assert [int(case.vehicle_component([v]).entry_step[0, 0]) for v in (0, 1)] == list(entry)
+
+
+def rigid_ground_cars(tmp_path, stiffness, ic):
+    """The two test cars without dampers on rigid ground (w = 0), coupled by `stiffness`, taking up an
+    entry's jump at once (couplers.Couplers.ramp = 0), one component; and their zero kinematics."""
+    s = Case(str(coupled_scenario(tmp_path, stiffness=stiffness, damping=False))).setup
+    s.fleet.couplers.ramp = 0.0
+    comp = VehicleComponent(s.fleet, s.layout, "newmark", s.dt, s.speeds, ic, s.entry_x)
+    zero = tuple(np.zeros((1, s.layout.n_wheels)) for _ in range(3))
+    comp.start(zero)
+    return comp, zero
+
+
+def coupled_step(comp, zero):
+    """VehicleComponent.step in its three parts (couplers.py), through calls the base commit has too;
+    returns λ at n after the entries of step n (taken in the free step), before the step to n+1."""
+    comp.free_step(zero)
+    at_n = comp.coupler_force.copy()
+    points = np.empty((comp.S, comp.couplers.count, 2))
+    comp.part.scatter(comp.coupler_points(), points)
+    comp.finish_step(comp.couplers.forces(points))
+    return at_n
+
+
+def test_a_trailing_car_entering_stretches_its_coupler_by_its_offset(tmp_path):
+    """When the second car enters, its front coupler point (on its centreline, 27 ft ahead of its
+    centroid) drops by the imposed bounce plus the lever times the pitch, and the first car's rear
+    point does not move: λ = k_c δ jumps by −k_c (bounce + 27 ft · pitch) at once (hand statics of
+    the spring; roll moves no coupler point)."""
+    k_c, bounce, pitch = 2.0e8, -0.5 * 0.0254, 0.004
+    ic = InitialCondition("ic", bounce=bounce, pitch=pitch, roll=0.04)
+    comp, zero = rigid_ground_cars(tmp_path, f"{k_c} N/m", ic)
+    n_in = int(entry_steps(comp.layout, comp.speeds, comp.dt, comp.entry_x)[0, 1])   # the second car's own entry
+    assert n_in > 10
+    for n in range(n_in):
+        coupled_step(comp, zero)
+    before = comp.coupler_force.copy()
+    at_entry = coupled_step(comp, zero)
+    expected = -k_c * (bounce + 27.0 * FT * pitch)
+    print(f"\nλ before {before[0, 0]:.6e} N, after the second car's entry {at_entry[0, 0]:.6e} N, jump "
+          f"{at_entry[0, 0] - before[0, 0]:.6e} N, by hand {expected:.6e} N")
+    assert at_entry[0, 0] - before[0, 0] == pytest.approx(expected, rel=1e-9)
+
+
+@pytest.mark.parametrize("stiffness", ["2e8 N/m", None])
+def test_energy_jumps_by_the_hand_value_at_each_entry_and_is_kept_between(tmp_path, stiffness):
+    """Undamped cars on rigid ground, with a soft and the default stiff joint: average-acceleration
+    Newmark keeps E = ½vᵀMv + ½qᵀ(K + k_c CᵀC)q exactly between entries, and at the second car's
+    entry E jumps by ΔqᵀKq + ½ΔqᵀKΔq (its imposed offset Δq, the velocities unchanged), the joint's
+    share included. A car whose acceleration were not made consistent with the new coupler force
+    (the first car, which does not enter) would break the balance after the jump."""
+    ic = InitialCondition("ic", bounce=-0.5 * 0.0254, pitch=0.002, roll=0.04)
+    comp, zero = rigid_ground_cars(tmp_path, stiffness, ic)
+    f = comp.fleet
+    M, K = block_diag(*f.M), block_diag(*f.K) + f.couplers.stiffness_matrix(2, f.active)
+    n_in = int(entry_steps(comp.layout, comp.speeds, comp.dt, comp.entry_x)[0, 1])   # the second car's own entry
+    E, q_in = [], None
+    for n in range(2 * n_in):
+        d, v = comp.state[0][0], comp.state[1][0]
+        E.append(0.5 * v @ M @ v + 0.5 * d @ K @ d)
+        if n == n_in:
+            q_in = d.copy()                      # the state at the second car's entry, before its offset
+        coupled_step(comp, zero)
+    E = np.array(E)
+    dq = np.zeros(6)
+    dq[3:] = np.where(f.active[1], [ic.bounce, ic.pitch, ic.roll], 0.0)
+    jump = dq @ K @ q_in + 0.5 * dq @ K @ dq
+    q0 = np.where(f.active[0], [ic.bounce, ic.pitch, ic.roll], 0.0)
+    E0 = 0.5 * q0 @ K[:3, :3] @ q0                # the first car's offset at step 0, the second at rest
+    print(f"\nE0 {E0:.6e} J, jump at the second entry {jump:.6e} J (by hand), "
+          f"drift before {np.ptp(E[1:n_in + 1]) / E0:.1e}, after {np.ptp(E[n_in + 1:]) / E0:.1e}")
+    assert E[1:n_in + 1] == pytest.approx(np.full(n_in, E0), rel=1e-9)
+    assert E[n_in + 1:] == pytest.approx(np.full(E.size - n_in - 1, E0 + jump), rel=1e-9)
+    assert abs(jump) > 0.1 * E0                  # the second entry really adds energy
 
 
 def three_car_scenario(tmp_path):
@@ -290,10 +452,16 @@ def test_the_split_step_equals_the_whole_step(three_cars):
             err = np.max(np.abs(a - b)) / np.max(np.abs(b))
             print(f"\nsplit {order} vs whole, {what}: max rel {err:.2e}")
             assert err <= 1e-12, what
-    # the joint really acts: the cars' coupler points move together, the coupler force is not small
+    # the joint really acts: the cars' coupler points move together, but while a joint takes up the
+    # offset of a car's entry (solver.coupler_ramp, 1.5 m by default: about 56 steps here)
+    from bridge_sim.couplers import ramp_left, ramp_steps
     comp = case.vehicle_component([0, 1, 2])
     delta = body @ comp.couplers.C.T
-    assert np.max(np.abs(delta)) < 1e-3 * np.max(np.abs(body[:, [0, 3, 6]]))
+    n = np.arange(body.shape[0])
+    steps = ramp_steps(comp.couplers.couplers.ramp, comp.speeds, comp.dt)
+    taking_up = np.array([ramp_left(comp.fleet_entry, m, steps, m).any() for m in n])
+    assert 100 < taking_up.sum() < 0.2 * n.size
+    assert np.max(np.abs(delta[~taking_up])) < 1e-3 * np.max(np.abs(body[:, [0, 3, 6]]))
 
 
 def test_the_whole_end_is_the_partitioned_run(three_cars):

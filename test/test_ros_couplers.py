@@ -56,12 +56,20 @@ def assert_matches_in_process(run, path):
     assert res.tensile_steps == ref["tensile"]
     print("\nROS vs in-process, max |difference| / max |value|: "
           + ", ".join(f"{k} {v:.2e}" for k, v in diffs.items()))
-    # the joints hold: the coupler points of adjacent cars move together (y + l·φ), the cars bounce
+    # the joints hold: the coupler points of adjacent cars move together (y + l·φ), the cars bounce,
+    # but while a joint takes up the offset of a car's entry (solver.coupler_ramp, couplers.ramp_left);
+    # to 1 % of the bounce: these 5 ms steps do not resolve the stiff joint's own mode (about 10 ms),
+    # and its 1.5 m ramp (11 steps at 60 mph) leaves about 0.5 % of the bounce ringing in it
     body = h["vehicle_state"]
     from bridge_sim.case import Case
-    C = Case(path, SPEED, IC).vehicle_component([0, 1, 2]).couplers.C
-    delta = body.reshape(body.shape[0], -1) @ C.T
-    assert np.abs(body[:, :, 0]).max() > 1e-3 and np.abs(delta).max() < 1e-3 * np.abs(body[:, :, 0]).max()
+    from bridge_sim.couplers import ramp_left, ramp_steps
+    comp = Case(path, SPEED, IC).vehicle_component([0, 1, 2])
+    delta = body.reshape(body.shape[0], -1) @ comp.couplers.C.T
+    steps = ramp_steps(comp.couplers.couplers.ramp, comp.speeds, comp.dt)
+    taking_up = np.array([ramp_left(comp.fleet_entry, m, steps, m).any() for m in range(body.shape[0])])
+    assert 0 < taking_up.sum() < 0.2 * taking_up.size
+    assert np.abs(body[:, :, 0]).max() > 1e-3
+    assert np.abs(delta[~taking_up]).max() < 1e-2 * np.abs(body[:, :, 0]).max()
 
 
 def test_separate_processes_match_in_process_run_with_couplers(scenario, tmp_path):
