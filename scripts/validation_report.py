@@ -234,10 +234,12 @@ def sha(path):
 
 # =====================================================================================================
 # Running: every run goes through bridge_sim.sweep.sweep (its process pool, batching and retries)
-def derived_scenario(base, out_dir, bridge=None, ics=None, speeds=None, floor=1.0, inertia=1.0, couplers=None):
+def derived_scenario(base, out_dir, bridge=None, ics=None, speeds=None, floor=1.0, inertia=1.0, couplers=None,
+                     solver=None):
     """A copy of config/scenarios/<base>.yaml in out_dir (absolute paths), optionally on another bridge
     file, with other initial conditions or speeds, with the floor mass or the vehicle body pitch and
-    roll inertias scaled (their files then copied beside it, scaled), or with the trains' `couplers`."""
+    roll inertias scaled (their files then copied beside it, scaled), with the trains' `couplers`
+    (a name, or a mapping of the train keys to set), or with these `solver` keys."""
     import yaml
     out_dir.mkdir(parents=True, exist_ok=True)
     data = yaml.safe_load((ROOT / "config" / "scenarios" / f"{base}.yaml").read_text())
@@ -258,7 +260,7 @@ def derived_scenario(base, out_dir, bridge=None, ics=None, speeds=None, floor=1.
                     value, unit = v[key].split(" ", 1)
                     v[key] = f"{float(value) * inertia!r} {unit}"
             if couplers is not None:
-                t["couplers"] = couplers
+                t.update(couplers if isinstance(couplers, dict) else {"couplers": couplers})
             tfile = out_dir / f"train_{tfile.name}"
             tfile.write_text(yaml.safe_dump(t, sort_keys=False))
         tr["train"] = str(tfile)
@@ -266,6 +268,8 @@ def derived_scenario(base, out_dir, bridge=None, ics=None, speeds=None, floor=1.
         data["initial_conditions"] = ics
     if speeds is not None:
         data["speeds"] = speeds
+    if solver is not None:
+        data["solver"] = {**data.get("solver", {}), **solver}
     path = out_dir / f"{base}.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     return path
@@ -290,6 +294,11 @@ def planned_runs(out_root):
         runs[f"{b}_geometry_variant"] = (scen / f"{GEOMETRY_VARIANT[b]}.yaml", None, False)
         runs[f"{b}_couplers"] = (derived_scenario(base, inputs / f"{b}_couplers", couplers="universal_joint"),
                                  None, False)
+        runs[f"{b}_couplers_at_once"] = (derived_scenario(base, inputs / f"{b}_couplers_at_once",
+                                                          couplers="universal_joint", solver={"coupler_ramp": "0 m"}),
+                                         None, False)
+        runs[f"{b}_couplers_soft"] = (derived_scenario(base, inputs / f"{b}_couplers_soft", couplers=SOFT_COUPLER),
+                                      None, False)
     return runs
 
 
@@ -550,7 +559,8 @@ class Ctx:
         sp = self.scen_path
         self.ours = {b: Ours(b, runs[SCENARIOS[b][0]], sp[SCENARIOS[b][0]]) for b in BRIDGES}
         self.fine = {b: Ours(b, runs[SCENARIOS[b][1]], sp[SCENARIOS[b][1]]) for b in BRIDGES}
-        names = list(VARIANTS) + list(PERTURBATIONS) + ["before", "roll_reversed", "geometry_variant", "couplers"]
+        names = list(VARIANTS) + list(PERTURBATIONS) + ["before", "roll_reversed", "geometry_variant", "couplers",
+                                                         "couplers_at_once", "couplers_soft"]
         self.var = {(b, v): Ours(b, runs[f"{b}_{v}"], paths[f"{b}_{v}"]) for b in BRIDGES for v in names}
         self.findings = []            # errors and inconsistencies found in the report, computed below
         self.S = {}
@@ -1345,7 +1355,8 @@ def stage_sources(ctx, b):
                 ("geometry", "18-joint Warren with vertical end posts (variant, not adopted)", v[(b, "geometry_variant")]),
                 ("condensation", "Guyan (static) condensation (not adopted)", v[(b, "guyan")]),
                 ("condensation", "iterated IRS (dynamic) condensation (not adopted)", v[(b, "irs")]),
-                ("couplers", "universal joints between the cars (§2.2), primary model otherwise", v[(b, "couplers")]),
+                ("couplers", COUPLERS_ROW, v[(b, "couplers")]),
+                ("couplers", COUPLERS_AT_ONCE_ROW, v[(b, "couplers_at_once")]),
                 ("final", "primary model: R-447's sense, 16-joint truss, full model", ctx.ours[b])]
     return [("before", "initial conditions up (bridge_sim's sense), 28 + 8 × 30.5 + 28 ft panels, full model",
              v[(b, "before")]),
@@ -1354,7 +1365,8 @@ def stage_sources(ctx, b):
             ("geometry", "ten equal 30.15 ft panels on 301.5 ft (adopted)", ctx.ours[b]),
             ("condensation", "Guyan (static) condensation (not adopted)", v[(b, "guyan")]),
             ("condensation", "iterated IRS (dynamic) condensation (not adopted)", v[(b, "irs")]),
-            ("couplers", "universal joints between the cars (§2.2), primary model otherwise", v[(b, "couplers")]),
+            ("couplers", COUPLERS_ROW, v[(b, "couplers")]),
+            ("couplers", COUPLERS_AT_ONCE_ROW, v[(b, "couplers_at_once")]),
             ("final", "primary model: R-447's sense, equal panels, full model", ctx.ours[b])]
 
 
@@ -1395,24 +1407,42 @@ def sec_changes(d, ctx):
     d.p(couplers_paragraph(ctx))
 
 
+COUPLERS_ROW = ("universal joints between the cars (§2.2), each car's initial condition at its own entry, the "
+                "joint taking up the jump over 1.5 m (the default), primary model otherwise")
+COUPLERS_AT_ONCE_ROW = "the same, the joint taking the jump at once (`coupler_ramp: 0`, not adopted)"
+SOFT_COUPLER = {"couplers": "universal_joint", "coupler_stiffness": "1 N/m"}
+# Measured on main 03d72bb, where every car of a coupled train got its initial condition when the first
+# of them entered (issue 20): Tables 4 and 6, median |bridge_sim - R-447|, stiff joint and a 1 N/m one.
+ALL_AT_FIRST_ENTRY = {"stiff": (4.23, 6.12), "soft": (5.63, 6.28)}
+
+
 def couplers_paragraph(ctx):
-    """The R-447 tables with and without couplers (issue 9 §4)."""
-    parts = []
+    """The R-447 tables with and without couplers (issue 9 §4, issue 20)."""
+    parts, soft = [], []
     for b in BRIDGES:
         cells = []
         for ic in ICS:
             without = table_stats(ctx.ours[b], b, ic)
             coupled = table_stats(ctx.var[(b, "couplers")], b, ic)
+            at_once = table_stats(ctx.var[(b, "couplers_at_once")], b, ic)
             cells.append(f"Table {TABLE_OF[(b, ic)]} median / worst {f2(without[0])} / {f2(without[1])} without, "
-                         f"{f2(coupled[0])} / {f2(coupled[1])} with")
+                         f"{f2(coupled[0])} / {f2(coupled[1])} with ({f2(at_once[0])} / {f2(at_once[1])} taking the "
+                         f"jump at once)")
+            if ic == "bounce_roll":
+                soft.append(f"Table {TABLE_OF[(b, ic)]} {f2(table_stats(ctx.var[(b, 'couplers_soft')], b, ic)[0])}")
         hangers = ", ".join(f"{f2(ctx.var[(b, 'couplers')].impact('bounce_roll', 70, 'member', i))} %"
                             for i in REPORT_MEMBERS[b]["hanger"])
         parts.append(f"{BRIDGE_NAMES[b]}: " + "; ".join(cells) + f" (hangers at 70 mph with couplers: {hangers})")
     return ("Couplers (§2.2: the report joins adjacent vehicles by universal joints; `couplers: universal_joint`, "
-            "bridge_sim/couplers.py, a stiff vertical spring at the coupler points midway in each gap, every car of "
-            "the train getting the initial condition when the first enters). " + "; ".join(parts) + ". The primary "
-            "scenarios stay uncoupled, as they were calibrated; the row 'couplers' in the table above is the same "
-            "model with the joints.")
+            "bridge_sim/couplers.py, a stiff vertical spring at the coupler points midway in each gap; each car gets "
+            "the initial condition when its own first axle enters, as §5 says, and the joint between it and the car "
+            "ahead takes up the jump of its stretch over `solver.coupler_ramp`, 1.5 m by default, docs/scenarios.md). "
+            + "; ".join(parts) + ". A joint of 1 N/m, which carries next to nothing, gives the uncoupled medians, as "
+            "it must: " + ", ".join(soft) + f". On main 03d72bb every car of a coupled train got its initial condition "
+            f"when the first of them entered: Tables 4 and 6 had medians {ALL_AT_FIRST_ENTRY['stiff'][0]:.2f} and "
+            f"{ALL_AT_FIRST_ENTRY['stiff'][1]:.2f} with the stiff joint, {ALL_AT_FIRST_ENTRY['soft'][0]:.2f} and "
+            f"{ALL_AT_FIRST_ENTRY['soft'][1]:.2f} with the 1 N/m one. The primary scenarios stay uncoupled, as they "
+            "were calibrated; the rows 'couplers' in the table above are the same model with the joints.")
 
 
 def geometry_paragraph(ctx):
