@@ -12,7 +12,7 @@ from pathlib import Path
 
 import yaml
 
-from .errors import InputError
+from .errors import InputError, warn_input
 from .irregularity import check_start, default_start, parse_irregularity
 from .units import check_unit, plausible, quantity, show
 
@@ -741,6 +741,7 @@ class TrafficSpec:
     track: str
     start: float               # x of the train's first axle at t = 0, m
     direction: int             # +1 travels towards +x, -1 towards -x
+    start_given: object = None  # `start` as the file wrote it (None: the default)
 
 
 @dataclass
@@ -820,6 +821,7 @@ class Scenario:
     outputs: OutputSpec
     files: dict = field(default_factory=dict)   # scenario key ("bridge", "trains[0].train") -> the file it resolved to
     realisations: object = None    # montecarlo.RealisationSpec, or None: one deterministic run per case
+    warnings: list = field(default_factory=list)   # "key: problem" lines the outputs repeat (starts_on_span)
 
     def track(self, name):
         return next(t for t in self.tracks if t.name == name)
@@ -843,6 +845,9 @@ def load_scenario(path, speeds=None):
     if ss.has("coupler_ramp") and not any(t.train.couplers != "none" for t in traffic):
         raise InputError(path, "solver.coupler_ramp", "given, but no train has couplers (couplers: universal_joint)")
     outputs = _outputs(s)
+    cautions = starts_on_span(traffic, (min(bridge.deck_x), max(bridge.deck_x)), outputs.units["length"])
+    for key, problem in cautions:
+        warn_input(path, key, problem)
     realisations = None
     if s.has("realisations"):
         from . import montecarlo
@@ -852,7 +857,34 @@ def load_scenario(path, speeds=None):
     s.raw("notes", None)
     s.done()
     return Scenario(name, str(path), bridge, tracks, traffic, speed_values, labels, ics, damping, solver, outputs,
-                    {k: str(v) for k, v in files.items()}, realisations)
+                    {k: str(v) for k, v in files.items()}, realisations, [f"{k}: {p}" for k, p in cautions])
+
+
+def starts_on_span(traffic, span, unit):
+    """[(key, problem)]: the trains with an axle already on the span at t = 0. The span is then
+    loaded all at once, and the response to that sudden load is part of the run's impacts. Lengths
+    in `unit` (outputs.units.length), the start also as written."""
+    import numpy as np
+    from .units import to_unit
+    out = []
+    x0, x1 = span
+    eps = 1e-9 * max(1.0, x1 - x0)
+    for i, t in enumerate(traffic):
+        x = t.start - t.direction * np.concatenate([np.asarray(a, float) for a in t.train.axle_offsets()])
+        on = (x > x0 + eps) & (x < x1 - eps)
+        if not on.any():
+            continue
+        entry = x0 if t.direction > 0 else x1
+        onto = t.direction * (t.start - entry)
+        length = lambda v: f"{to_unit(v, 'length', unit):.4g} {unit}"   # noqa: E731
+        past = f", past its far end ({length(x1 - x0)} long)" if onto >= x1 - x0 - eps else ""
+        out.append((f"trains[{i}].start",
+                    f"train {show(t.train.name)} starts with its first axle {length(onto)} onto the span{past} "
+                    f"(start {show(t.start_given)}), {int(on.sum())} of its {on.size} axles on it: at t = 0 they load "
+                    f"it all at once, and the response to that sudden load is part of every impact of the run; "
+                    f"leave start out (the first axle then starts on the span's end) or start at or "
+                    f"{'before' if t.direction > 0 else 'beyond'} x = {length(entry)}"))
+    return out
 
 
 def resolved_files(sc):
@@ -903,7 +935,7 @@ def _traffic(s, bridge, tracks, files):
         start = tr.q("start", "length", default=default_start(irr, d, (x0, x1)))
         check_start(irr, start, d, (x0, x1), tr.where("start"))
         tr.done()
-        traffic.append(TrafficSpec(train, track, start, d))
+        traffic.append(TrafficSpec(train, track, start, d, tr.data.get("start")))
     if not traffic:
         raise InputError(path, "trains", "at least one train is needed")
     return traffic

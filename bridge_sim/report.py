@@ -284,7 +284,7 @@ def table7_rows(grid, model, msel, limits, field_tests):
 def write_table7(out_dir, scenario, grid, rows, units, reduced):
     heads = _speed_heads(grid, units)
     md = [f"# Table 7. Impact percentages: analytical results, test values and AREMA limits", "",
-          f"{scenario.bridge.name} — {scenario.name}", "",
+          f"{scenario.bridge.name} — {scenario.name}", "", results.warning_note(scenario) +
           "| MEMBER | MAXIMUM ANALYTICAL IMPACT - PERCENT | TOTAL AREMA SPECIFICATION IMPACT - PERCENT | "
           "MAXIMUM TEST (RECORDED) IMPACT - PERCENT | WHERE |", "|---|---|---|---|---|"]
     with results.atomic(Path(out_dir) / "table7.csv", newline="") as f:
@@ -448,7 +448,7 @@ def write_report(scenario, entries, out_dir, field_tests=None, history_member=No
     items = _items(model, msel, jsel)
     ic_specs = {c.name: c for c in scenario.initial_conditions}
 
-    md = [f"# {scenario.name}: analytical impact percentages", "",
+    md = [f"# {scenario.name}: analytical impact percentages", "", results.warning_note(scenario) +
           f"Bridge: {scenario.bridge.name}. Member {q.mname} in {q.munit}, nodal deflection (down +) in {q.junit}, "
           f"speed in {units['speed']}.", "",
           f"MAX. STATIC: the larger static extreme, with the other sign's in parentheses where the range has both; "

@@ -235,10 +235,17 @@ def write_tables(out, scenario, model, cases, entries=None, impact_csv=True, par
     msel, jsel = analysis.selection(model, scenario)
     md = markdown_table(cases, units, girder, {model.member_ids[i] for i in msel},
                         {model.joint_ids[j] for j in jsel}, limits)
-    head = f"# {scenario.name}\n\n" + (f"**PARTIAL: {partial}**\n\n" if partial else "") + irregularity_note(cases)
+    head = (f"# {scenario.name}\n\n" + (f"**PARTIAL: {partial}**\n\n" if partial else "") + warning_note(scenario)
+            + irregularity_note(cases))
     with atomic(out / "impact.md") as f:
         f.write(head + md)
     return md
+
+
+def warning_note(scenario):
+    """The scenario's warnings (config.Scenario.warnings: a train that starts on the span), as
+    Markdown lines a report carries above its numbers; '' if none."""
+    return "".join(f"**Warning: {scenario.file}: {w}**\n\n" for w in getattr(scenario, "warnings", []))
 
 
 def irregularity_note(cases):

@@ -17,10 +17,11 @@ import os
 import pickle
 import signal
 import threading
+import warnings
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 
-from .errors import InputError, SimulationError
+from .errors import InputError, InputWarning, SimulationError
 
 
 class Interrupted(BaseException):
@@ -32,8 +33,10 @@ class Interrupted(BaseException):
 
 
 def _worker_init():
-    """In each local worker: Ctrl-C is the parent's to handle (no worker tracebacks), and the worker
-    dies with the thread that started it, so none is left writing after the parent has gone."""
+    """In each local worker: Ctrl-C is the parent's to handle (no worker tracebacks), the worker
+    dies with the thread that started it, so none is left writing after the parent has gone, and
+    the input warnings of the scenario it loads again are not repeated (the parent showed them)."""
+    warnings.simplefilter("ignore", InputWarning)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)       # the parent's handler is for the parent
     try:
