@@ -301,6 +301,7 @@ class VehicleComponent:
             self._warm_up()
         self.couplers = self.part = None       # the whole fleet's coupler solve, and this component's side of it
         self._ramp = False                     # the couplers take up entry jumps at once (couplers.Couplers.ramp)
+        self._ramp_until = -1
         wc = whole_fleet.couplers
         if wc is not None and wc.count:
             if self.integ.explicit:
@@ -316,6 +317,8 @@ class VehicleComponent:
                 self._slot_incidence = np.zeros((part.count, V))        # coupler point -> its vehicle
                 self._slot_incidence[np.arange(part.count), part.slot_vehicle] = 1.0
                 self._ramp = wc.ramp > 0.0
+                if self._ramp:       # the last step a joint may still be taking up a jump (a bound after keep too)
+                    self._ramp_until = int(np.max(self.fleet_entry + np.ceil(self._ramp_steps())[:, None], initial=-1))
         self.coupler_force = np.zeros((S, 0 if self.couplers is None else self.couplers.count))   # λ, every coupler
         self.tensile_steps = np.zeros((S, nw), np.int64)
         self.tensile_total = 0             # wheel-steps with a tensile contact force, every case (a node's count)
@@ -405,7 +408,7 @@ class VehicleComponent:
     def coupler_rest(self, step):
         """k_c δ0 (S, n_c) at `step` of the entries before it that the couplers have not yet taken up
         (``solver.coupler_ramp``, couplers.ramp_left); None without a ramp."""
-        if not self._ramp:
+        if step > self._ramp_until:
             return None
         return self.couplers.rest(self.fleet_entry, self.ic, step, self._ramp_steps(), step)
 
