@@ -334,7 +334,8 @@ def write_tables(out, scenario, model, cases, entries=None, impact_csv=True, par
     msel, jsel = analysis.selection(model, scenario)
     md = markdown_table(cases, units, girder, {model.member_ids[i] for i in msel},
                         {model.joint_ids[j] for j in jsel}, limits)
-    head = (f"# {scenario.name}\n\n" + (f"**PARTIAL: {partial}**\n\n" if partial else "") + irregularity_note(cases)
+    head = (f"# {scenario.name}\n\n" + (f"**PARTIAL: {partial}**\n\n" if partial else "") + warning_note(scenario)
+            + irregularity_note(cases)
             + (tensile_markdown(tensile_shares(cases, scenario.speeds), speed_label(units)) if cases else ""))
     with atomic(out / "impact.md") as f:
         f.write(head + md)
@@ -344,6 +345,12 @@ def write_tables(out, scenario, model, cases, entries=None, impact_csv=True, par
 def speed_label(units):
     """speed (m/s) -> '40 mph' in the report's unit, 4 significant figures (as the tables' headings)."""
     return lambda v: f"{_fmt(to_unit(v, 'speed', units['speed']), 4)} {units['speed']}"
+
+
+def warning_note(scenario):
+    """The scenario's warnings (config.Scenario.warnings: a train that starts on the span), as
+    Markdown lines a report carries above its numbers; '' if none."""
+    return "".join(f"**Warning: {scenario.file}: {w}**\n\n" for w in getattr(scenario, "warnings", []))
 
 
 def irregularity_note(cases):
