@@ -146,7 +146,7 @@ def parse_irregularity(raw, where, span=None):
     file be checked to cover the approach and span."""
     if raw is None:
         return None
-    from .config import Section
+    from .sections import Section
     file, key = where
     s = Section(raw, file, key)
     model = s.choice("model", MODELS)
