@@ -107,7 +107,8 @@ def test_a_sweep_warns_once_and_every_report_carries_the_warning(tmp_path):
     p = subprocess.run([sys.executable, "-m", "bridge_sim.cli", "sweep", str(path), "--out", str(out), "--quiet",
                         "--workers", "2", "--batch", "1"], capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
-    lines = [line for line in p.stderr.splitlines() if line.strip()]
+    # the sudden load also pulls a wheel off the rail: that is the contact-tension warning, a line of its own
+    lines = [line for line in p.stderr.splitlines() if line.strip() and "a contact force went below zero" not in line]
     assert len(lines) == 1 and lines[0].startswith(f"warning: {path}: trains[0].start: train 'Two test cars' "
                                                    "starts with its first axle 9.144 m onto the span"), p.stderr
     problem = lines[0][len("warning: "):]
