@@ -29,6 +29,8 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test', 'test.*', 'bench', 'bench.*']),
+    # The validation report's prose (jinja2 templates), read with jinja2.PackageLoader.
+    package_data={'bridge_sim.reports.validation': ['templates/*.md.j2']},
     data_files=data_files,
     install_requires=['setuptools'],
     zip_safe=True,

@@ -179,6 +179,9 @@ section_5:
 section_4_1:
   priest_river: {span_ft: 200, panels: 8, panel_ft: 25, truss_spacing: "19 ft, 4 in", stringer_spacing: "7 ft, 6 in"}
   devils_river: {span_ft: 300, truss_spacing_ft: 22, stringer_spacing_ft: 7, transverse_beams: "2 ft, 6 in"}
+section_4_3:
+  # "Measured values for hangers, which included bending, were about 40 to 50% higher than the calculated values."
+  hangers_measured_above_calculated_pct: [40, 50]
 # §5.1.1 (members) and §5.1.2 (nodes): "Minimum impact of A% at S mph to maximum impact of B% at T mph,
 # with a median value of C%", per bridge, initial conditions and member kind (node group).
 # columns: min [value %, [speeds mph]], max [value %, [speeds mph]], median %.

@@ -108,8 +108,8 @@ SEC52 = sec52()
 # Conclusion 3: kinds whose test maximum exceeds the model's with-initial-condition maximum; the
 # test maxima are otherwise "intermediate between the model's without- and with-initial-conditions".
 CONCLUSION3_EXCEPTIONS = conclusion3_exceptions()
-# The initial conditions of §5 and the hangers' measured stresses of §4.3, as the report gives them.
-INITIAL_CONDITIONS = raw()["section_5"]["initial_conditions"]
+# §4.3: the measured hanger stresses (with their bending) above the calculated ones, % (low, high).
+HANGERS_MEASURED = tuple(raw()["section_4_3"]["hangers_measured_above_calculated_pct"])
 
 # The designated members with their far-truss counterparts (+33 and +37 in the tables).
 REPORT_MEMBERS = {

@@ -33,10 +33,12 @@ def fit_depth_vertical_end_posts(train):
     return float(minimize_scalar(miss, bounds=(25.0, 90.0), method="bounded", options={"xatol": 1e-3}).x)
 
 
-def hanger_panel(limit_percent=None):
-    """The panel L (ft) for which the AREA hanger limit 40 - 3 L^2/1600 + 100/S is Table 7's value."""
+def hanger_panel(limit_percent=None, plane_spacing_ft=None):
+    """The panel L (ft) for which the AREA hanger limit 40 - 3 L^2/1600 + 100/S is Table 7's value (by
+    default Devil's River's, on its truss spacing S)."""
     limit_percent = TABLE7["Devil's River"]["hanger"] if limit_percent is None else limit_percent
-    return float(np.sqrt((40 + 100 / DEVILS["plane_spacing"] - limit_percent) * 1600 / 3))
+    spacing = DEVILS["plane_spacing"] if plane_spacing_ft is None else plane_spacing_ft
+    return float(np.sqrt(max(0.0, (40 + 100 / spacing - limit_percent) * 1600 / 3)))
 
 
 def span_range(limit_percent, plane_spacing_ft):

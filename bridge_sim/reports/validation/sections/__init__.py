@@ -1,0 +1,3 @@
+"""The sections of docs/validation.md: each module computes the data of its template
+(templates/<name>.md.j2) from the context, in the order of ORDER, and may leave figures in ctx.S and
+findings in ctx.findings for the sections after it; the summary is computed last and printed first."""
