@@ -36,8 +36,9 @@ def primary_ic_labels():
 
 
 class Ctx:
-    def __init__(self, runs, run_paths, load, img_dir, rel_img, out_root):
-        self.runs, self.paths, self.load = runs, run_paths, load
+    def __init__(self, runs, run_paths, load, load_train, img_dir, rel_img, out_root):
+        """load, load_train: the entry point's loaders of scenario and train files (bridge_sim.config)."""
+        self.runs, self.paths, self.load, self.load_train = runs, run_paths, load, load_train
         self.out_root, self.img_dir, self.rel_img = Path(out_root), Path(img_dir), Path(rel_img)
         self.scen_path = {n: paths.scenario(n) for b in BRIDGES for n in SCENARIOS[b]}
         scen = {n: load(p) for n, p in self.scen_path.items()}
@@ -46,6 +47,7 @@ class Ctx:
         self.var = {(b, v): Ours(b, runs[f"{b}_{v}"], load(run_paths[f"{b}_{v}"])) for b in BRIDGES for v in RUN_NAMES}
         self.ic_label = primary_ic_labels()
         self.findings = []            # errors and inconsistencies found in the report, computed below
+        self.copied = []              # §5.1.1 lines that repeat another kind's range (sections.ranges)
         self.S = {}
         self.diffs_all = {}
         for b in BRIDGES:

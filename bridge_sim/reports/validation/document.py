@@ -5,7 +5,7 @@ import sys
 import time
 from pathlib import Path
 
-from . import findings, text
+from . import text
 from .context import Ctx
 from .runs import run_all
 from .sections import (changes, conclusions, differences, fine, header, histories, initial_conditions, inputs, method,
@@ -19,16 +19,11 @@ SECTIONS = (("header", header.data), ("summary", summary.data), ("method", metho
             ("histories", histories.data), ("sensitivity", sensitivity.data), ("changes", changes.data),
             ("differences", differences.data))
 LAST = ("summary",)          # computed after the others: it reads their figures
-# The numbered sections (## n.), in order; the templates refer to them as sec.<name>.
-NUMBERED = ("method", "inputs", "statics", "tables", "ranges", "table7", "conclusions", "fine", "histories",
-            "sensitivity", "differences")
 IMG_BUDGET = 3_000_000      # bytes, docs/img/validation/
 
 
 def render(ctx):
     """The document's text."""
-    env = text.environment()
-    env.globals.update(sec={name: k + 1 for k, name in enumerate(NUMBERED)}, cause_data=findings.cause_data)
     order = [s for s in SECTIONS if s[0] not in LAST] + [s for s in SECTIONS if s[0] in LAST]
     data = {name: compute(ctx) for name, compute in order}
     return text.document(text.render(name, **data[name]) for name, _ in SECTIONS)
@@ -43,8 +38,7 @@ def build(runs, run_paths, out_root, img_dir, doc_path, load_scenario, load_trai
     img_dir.mkdir(parents=True, exist_ok=True)
     doc_path.parent.mkdir(parents=True, exist_ok=True)
     rel_img = Path(os.path.relpath(img_dir.resolve(), doc_path.parent.resolve()))
-    ctx = Ctx(runs, run_paths, load_scenario, img_dir, rel_img, out_root)
-    ctx.load_train = load_train
+    ctx = Ctx(runs, run_paths, load_scenario, load_train, img_dir, rel_img, out_root)
     doc_path.write_text(render(ctx))
     size = sum(f.stat().st_size for f in img_dir.glob("*.png"))
     if size > IMG_BUDGET:

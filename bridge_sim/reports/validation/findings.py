@@ -11,7 +11,9 @@ import statistics
 from ...arema import limit_percent
 from . import calibration
 from .r447 import (BRIDGE_NAMES, BRIDGES, CONCLUSION1, ICS, KIND_NAMES, KINDS, RANGES, REPORT_MEMBERS, SEC52, SPEEDS,
-                   TABLE7, TABLE_OF, TABLES, close_as_printed, printed_decimals, report_impacts, report_rows)
+                   TABLE7, TABLE_OF, TABLES, close_as_printed, printed_decimals, raw, report_impacts, report_rows,
+                   tension_side_max)
+from .stats import series_range
 
 FT = 0.3048
 # The root causes, in the order the document lists them: key -> its heading.
@@ -99,7 +101,6 @@ def median_example():
 
 def copied_line_findings(repeated):
     """§5.1.1 lines that repeat another kind's range: repeated is [(bridge, ic, kind, the kind copied)]."""
-    from .stats import series_range
     out = []
     for b, ic, kind, other, ic_label in repeated:
         member = REPORT_MEMBERS[b][kind][0]
@@ -116,7 +117,6 @@ def copied_line_findings(repeated):
 
 def sec52_findings():
     """§5.2's percentages recomputed from Table 7."""
-    from .r447 import tension_side_max
     out = []
     for b in BRIDGES:
         s = SEC52[b]
@@ -153,7 +153,6 @@ def tension_ic(b, kind, best):
 def hanger_span_finding():
     """Table 7's Devil's River hanger limit against the obvious reading of its span: equal panels of
     the span R-447 gives (§4.1), as many as the model's."""
-    from .r447 import raw
     b = BRIDGES[1]
     rep_h = TABLE7[b]["hanger"][1]
     span_ft, spacing_ft = raw()["section_4_1"][b]["span_ft"], raw()["section_4_1"][b]["truss_spacing_ft"]
@@ -212,7 +211,6 @@ def wrong_cells(fs):
 
 def tension_side():
     """§5.2's figures of the first bridge's diagonals, from the tension side of its tables."""
-    from .r447 import tension_side_max
     b = BRIDGES[0]
     return {"said": SEC52[b], "best": tension_side_max(b, "diagonal"), "test": TABLE7[b]["diagonal"][2],
             "bridge": BRIDGE_NAMES[b]}

@@ -11,7 +11,8 @@ from functools import lru_cache
 import jinja2
 from jinja2.ext import Extension
 
-from . import fmt
+from . import findings, fmt
+from .sections import NUMBERED
 
 CONTINUATION = re.compile(r"\n[ \t]+(?=\S)")
 
@@ -32,7 +33,8 @@ def environment():
                              extensions=[Reflow], trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True,
                              undefined=jinja2.StrictUndefined, autoescape=False)
     env.filters.update(fmt.FILTERS)
-    env.globals["table"] = fmt.table
+    env.globals.update(table=fmt.table, cause_data=findings.cause_data,
+                       sec={name: k + 1 for k, name in enumerate(NUMBERED)})
     return env
 
 

@@ -2,9 +2,11 @@
 the condensation and the couplers."""
 import itertools
 
+from ....bridge import BridgeModel
 from ....coupling import travel_distance
 from ....static import static_pass
 from ....vehicles import build_fleet
+from .. import text
 from ..earlier import ALL_AT_FIRST_ENTRY, IRS_HANGER_STATIC_BEFORE
 from ..fmt import f2
 from ..ours import PSI, REVERSAL_FLOOR
@@ -117,7 +119,6 @@ def geometry(ctx):
 def condensation(ctx):
     """Per bridge and reduction: the first bridge frequencies and the hanger's static force against the
     full model's (%)."""
-    from ....bridge import BridgeModel
     parts = []
     for b in BRIDGES:
         sc = ctx.ours[b].sc
@@ -167,7 +168,6 @@ def couplers(ctx, speed):
 
 
 def data(ctx):
-    from .. import text
     speed = dash_speed()
     rows = stages(ctx, lambda what: str(text.macro("labels", "stage")(what)).strip())
     hangers = [{"bridge": BRIDGE_NAMES[b], "ids": REPORT_MEMBERS[b]["hanger"], "table": TABLE_OF[(b, "bounce_roll")],

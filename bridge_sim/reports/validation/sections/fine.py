@@ -5,10 +5,10 @@ import numpy as np
 from ..fmt import f2
 from ..ours import Ours
 from ..plots import plot_fine_kind, plot_fine_nodes
-from ..r447 import BRIDGE_NAMES, BRIDGES, ICS, KIND_NAMES, KINDS, NODE_GROUPS, REPORT_MEMBERS, SPEEDS, TABLE7
+from ..r447 import (BRIDGE_NAMES, BRIDGES, ICS, KIND_NAMES, KINDS, NODE_GROUPS, REPORT_MEMBERS, SPEEDS, TABLE7,
+                    rep_kind_vals, rep_node_vals)
 from ..runs import CONVERGENCE_DT
 from ..stats import envelope, five_vs_fine
-from ..r447 import rep_kind_vals, rep_node_vals
 from .conclusions import bands
 
 GAIN_POINTS = 1.0          # a gain between the report's speeds above this counts

@@ -112,5 +112,4 @@ def commentary(ctx):
 
 
 def data(ctx):
-    ctx.copied = []
     return {"members": member_tables(ctx), "nodes": node_tables(ctx), "commentary": commentary(ctx)}
